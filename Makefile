@@ -1,0 +1,81 @@
+# shiftlab -- build, test and report.
+#
+# == CHANGE THE SETTINGS BELOW TO SUIT YOUR ENVIRONMENT ====================
+CC       ?= cc
+OPT      ?= -O2
+CFLAGS   ?= $(OPT) -g
+BUILD    ?= build
+SANITIZE ?=
+# Debian packages the build needs; `make deps` installs the missing ones.
+DEPS_SKIP ?=
+# == END OF SETTINGS ========================================================
+
+WARN    = -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wno-unused-parameter
+PKGS    = cairo pangocairo pangoft2 fontconfig osmesa libwebp libwebpmux libwebpdemux libpng \
+          inih lapacke libcrypto
+PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
+PKG_LIBS   := $(shell pkg-config --libs $(PKGS) 2>/dev/null)
+SUNDIALS_LIBS = -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense \
+                -lsundials_sunlinsoldense
+ALL_CFLAGS = -std=c11 -D_GNU_SOURCE $(CFLAGS) $(SANITIZE) $(WARN) -MMD -MP -Isrc -Irender \
+             $(PKG_CFLAGS)
+LIBS    = $(PKG_LIBS) $(SUNDIALS_LIBS) -llapacke -lpthread -lm
+LDFLAGS ?=
+
+CORE_SRC   := $(filter-out src/main.c,$(sort $(wildcard src/*.c)))
+RENDER_SRC := $(sort $(wildcard render/*.c))
+TEST_SRC   := $(sort $(wildcard tests/test_*.c))
+CORE_O     := $(CORE_SRC:%.c=$(BUILD)/%.o)
+RENDER_O   := $(RENDER_SRC:%.c=$(BUILD)/%.o)
+LIB_A      := $(BUILD)/libshiftlab.a
+TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+DEPFILES   := $(CORE_O:.o=.d) $(RENDER_O:.o=.d) $(BUILD)/src/main.d $(TEST_BIN:=.d)
+
+BIN = shiftlab
+ifneq ($(BUILD),build)
+BIN = $(BUILD)/shiftlab
+endif
+
+.PHONY: all deps test check report bench golden fuzz clean
+.DEFAULT_GOAL := all
+
+all: deps
+	@$(MAKE) --no-print-directory $(BIN)
+
+deps:
+	@sh scripts/deps.sh $(DEPS_SKIP)
+
+$(BUILD)/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(LIB_A): $(CORE_O) $(RENDER_O)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BIN): $(BUILD)/src/main.o $(LIB_A)
+	$(CC) $(CFLAGS) $(SANITIZE) $(LDFLAGS) -o $@ $^ $(LIBS)
+
+$(BUILD)/tests/%: tests/%.c $(LIB_A)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -Itests -o $@ $< $(LIB_A) $(LIBS) -lcmocka
+
+test: deps
+	@$(MAKE) --no-print-directory $(BIN) $(TEST_BIN)
+	@BIN=$(BIN) BUILD=$(BUILD) sh scripts/run-tests.sh $(TEST_BIN)
+
+check:
+	@$(MAKE) --no-print-directory test BUILD=build-asan OPT=-O1 \
+	    SANITIZE="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
+
+report: all
+	./$(BIN) report scenarios/paper.ini -o out/paper
+	@echo "report: out/paper/index.html"
+
+bench: all
+	@sh bench/run.sh
+
+clean:
+	rm -rf build build-asan build-fuzz $(BIN)
+
+-include $(DEPFILES)

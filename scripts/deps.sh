@@ -1,0 +1,33 @@
+#!/bin/sh
+# Installs the Debian packages shiftlab needs, but only those missing: a fast
+# no-op on a machine that has them. Called by `make all/test/report`.
+set -u
+need=""
+have_pc() { pkg-config --exists "$1" 2>/dev/null; }
+have_file() { [ -e "$1" ]; }
+command -v pkg-config >/dev/null 2>&1 || need="$need pkg-config"
+have_file /usr/include/cvode/cvode.h            || need="$need libsundials-dev"
+have_file /usr/include/sunlinsol/sunlinsol_dense.h || need="$need libsundials-dev"
+have_pc inih        || need="$need libinih-dev"
+have_pc lapacke     || need="$need liblapacke-dev"
+have_pc cmocka      || need="$need libcmocka-dev"
+have_pc cairo       || need="$need libcairo2-dev"
+have_pc pangocairo  || need="$need libpango1.0-dev"
+have_pc osmesa      || need="$need libosmesa6-dev"
+have_pc libwebpmux  || need="$need libwebp-dev"
+have_pc libpng      || need="$need libpng-dev"
+have_pc libcrypto   || need="$need libssl-dev"
+have_file /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf || need="$need fonts-dejavu-core"
+command -v python3 >/dev/null 2>&1 || need="$need python3"
+if [ -n "$need" ]; then
+    echo "deps: installing:$need" >&2
+    if [ "$(id -u)" != 0 ]; then
+        echo "deps: not root; run: sudo apt-get install$need" >&2
+        exit 1
+    fi
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -q >&2 || true
+    apt-get install -y -q --no-install-recommends $need >&2 || {
+        echo "deps: apt-get install failed for:$need" >&2; exit 1; }
+fi
+exit 0

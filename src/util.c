@@ -1,0 +1,374 @@
+/*
+** util.c -- checked allocation, error records, atomic output files, paths,
+** timing and hashing shared by the core and the renderers.
+*/
+#define _GNU_SOURCE
+#include "util.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <openssl/evp.h>
+
+static const char OOM_MSG[] = "shiftlab: out of memory\n";
+
+static void oom(void)
+{
+    ssize_t r = write(2, OOM_MSG, sizeof OOM_MSG - 1);
+    (void)r;
+    abort();
+}
+
+int sl_seterr(sl_err *e, int code, const char *fmt, ...)
+{
+    if (e) {
+        va_list ap;
+        va_start(ap, fmt);
+        e->code = code;
+        vsnprintf(e->msg, sizeof e->msg, fmt, ap);
+        va_end(ap);
+    }
+    return -1;
+}
+
+void *sl_malloc(size_t n)
+{
+    void *p = malloc(n ? n : 1);
+    if (!p) oom();
+    return p;
+}
+
+void *sl_calloc(size_t count, size_t size)
+{
+    void *p = calloc(count ? count : 1, size ? size : 1);
+    if (!p) oom();
+    return p;
+}
+
+void *sl_realloc(void *p, size_t n)
+{
+    void *q = realloc(p, n ? n : 1);
+    if (!q) oom();
+    return q;
+}
+
+void *sl_reallocarray(void *p, size_t count, size_t size)
+{
+    if (size && count > SIZE_MAX / size) oom();
+    return sl_realloc(p, count * size);
+}
+
+char *sl_strdup(const char *s)
+{
+    return sl_strndup(s, strlen(s));
+}
+
+char *sl_strndup(const char *s, size_t n)
+{
+    char *d = sl_malloc(n + 1);
+    memcpy(d, s, n);
+    d[n] = 0;
+    return d;
+}
+
+char *sl_aprintf(const char *fmt, ...)
+{
+    va_list ap, aq;
+    va_start(ap, fmt);
+    va_copy(aq, ap);
+    int n = vsnprintf(NULL, 0, fmt, ap);
+    va_end(ap);
+    if (n < 0) oom();
+    char *s = sl_malloc((size_t)n + 1);
+    vsnprintf(s, (size_t)n + 1, fmt, aq);
+    va_end(aq);
+    return s;
+}
+
+void sl_buf_put(sl_buf *b, const void *p, size_t n)
+{
+    if (b->len + n + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 256;
+        while (cap < b->len + n + 1) {
+            if (cap > SIZE_MAX / 2) oom();
+            cap *= 2;
+        }
+        b->data = sl_realloc(b->data, cap);
+        b->cap = cap;
+    }
+    memcpy(b->data + b->len, p, n);
+    b->len += n;
+    b->data[b->len] = 0;
+}
+
+void sl_buf_puts(sl_buf *b, const char *s)
+{
+    sl_buf_put(b, s, strlen(s));
+}
+
+void sl_buf_printf(sl_buf *b, const char *fmt, ...)
+{
+    char tmp[512];
+    va_list ap, aq;
+    va_start(ap, fmt);
+    va_copy(aq, ap);
+    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
+    va_end(ap);
+    if (n < 0) {
+        va_end(aq);
+        return;
+    }
+    if ((size_t)n < sizeof tmp) {
+        sl_buf_put(b, tmp, (size_t)n);
+    } else {
+        char *s = sl_malloc((size_t)n + 1);
+        vsnprintf(s, (size_t)n + 1, fmt, aq);
+        sl_buf_put(b, s, (size_t)n);
+        free(s);
+    }
+    va_end(aq);
+}
+
+void sl_buf_free(sl_buf *b)
+{
+    free(b->data);
+    b->data = NULL;
+    b->len = b->cap = 0;
+}
+
+int sl_atomic_open(sl_atomic *a, const char *path, sl_err *e)
+{
+    a->fp = NULL;
+    a->path = sl_strdup(path);
+    a->tmp = sl_aprintf("%s.tmp.%ld", path, (long)getpid());
+    int fd = open(a->tmp, O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        sl_seterr(e, SL_EXIT_INPUT, "%s: cannot create: %s", path, strerror(errno));
+        free(a->path);
+        free(a->tmp);
+        a->path = a->tmp = NULL;
+        return -1;
+    }
+    a->fp = fdopen(fd, "wb");
+    if (!a->fp) {
+        close(fd);
+        unlink(a->tmp);
+        sl_seterr(e, SL_EXIT_INPUT, "%s: cannot open: %s", path, strerror(errno));
+        free(a->path);
+        free(a->tmp);
+        a->path = a->tmp = NULL;
+        return -1;
+    }
+    return 0;
+}
+
+int sl_atomic_commit(sl_atomic *a, sl_err *e)
+{
+    int bad = ferror(a->fp);
+    if (fclose(a->fp) != 0) bad = 1;
+    a->fp = NULL;
+    int rc = 0;
+    if (bad) {
+        rc = sl_seterr(e, SL_EXIT_INPUT, "%s: write failed: %s", a->path, strerror(errno));
+        unlink(a->tmp);
+    } else if (rename(a->tmp, a->path) != 0) {
+        rc = sl_seterr(e, SL_EXIT_INPUT, "%s: cannot rename into place: %s", a->path,
+                       strerror(errno));
+        unlink(a->tmp);
+    }
+    free(a->path);
+    free(a->tmp);
+    a->path = a->tmp = NULL;
+    return rc;
+}
+
+void sl_atomic_abort(sl_atomic *a)
+{
+    if (a->fp) fclose(a->fp);
+    if (a->tmp) unlink(a->tmp);
+    free(a->path);
+    free(a->tmp);
+    a->fp = NULL;
+    a->path = a->tmp = NULL;
+}
+
+int sl_write_file_atomic(const char *path, const void *data, size_t n, sl_err *e)
+{
+    sl_atomic a;
+    if (sl_atomic_open(&a, path, e) != 0) return -1;
+    if (n && fwrite(data, 1, n, a.fp) != n) {
+        sl_atomic_abort(&a);
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: write failed: %s", path, strerror(errno));
+    }
+    return sl_atomic_commit(&a, e);
+}
+
+char *sl_read_file(const char *path, size_t max_bytes, size_t *len, sl_err *e)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) {
+        sl_seterr(e, SL_EXIT_INPUT, "%s: cannot open: %s", path, strerror(errno));
+        return NULL;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        sl_seterr(e, SL_EXIT_INPUT, "%s: is a directory, expected a file", path);
+        return NULL;
+    }
+    FILE *fp = fopen(path, "rb");
+    if (!fp) {
+        sl_seterr(e, SL_EXIT_INPUT, "%s: cannot open: %s", path, strerror(errno));
+        return NULL;
+    }
+    sl_buf b = {0};
+    char chunk[65536];
+    size_t n;
+    while ((n = fread(chunk, 1, sizeof chunk, fp)) > 0) {
+        if (b.len + n > max_bytes) {
+            fclose(fp);
+            sl_buf_free(&b);
+            sl_seterr(e, SL_EXIT_INPUT, "%s: larger than the limit of %zu bytes", path,
+                      max_bytes);
+            return NULL;
+        }
+        sl_buf_put(&b, chunk, n);
+    }
+    int bad = ferror(fp);
+    fclose(fp);
+    if (bad) {
+        sl_buf_free(&b);
+        sl_seterr(e, SL_EXIT_INPUT, "%s: read error", path);
+        return NULL;
+    }
+    if (!b.data) sl_buf_put(&b, "", 0);
+    if (len) *len = b.len;
+    return b.data;
+}
+
+int sl_mkdirs(const char *path, sl_err *e)
+{
+    char *p = sl_strdup(path);
+    size_t n = strlen(p);
+    for (size_t i = 1; i <= n; i++) {
+        if (p[i] == '/' || p[i] == 0) {
+            char c = p[i];
+            p[i] = 0;
+            struct stat st;
+            if (lstat(p, &st) == 0) {
+                if (S_ISLNK(st.st_mode) && stat(p, &st) == 0 && S_ISDIR(st.st_mode)) {
+                    /* a symlinked directory given by the user is accepted */
+                } else if (!S_ISDIR(st.st_mode)) {
+                    sl_seterr(e, SL_EXIT_INPUT, "%s: exists and is not a directory", p);
+                    free(p);
+                    return -1;
+                }
+            } else if (mkdir(p, 0755) != 0 && errno != EEXIST) {
+                sl_seterr(e, SL_EXIT_INPUT, "%s: cannot create directory: %s", p,
+                          strerror(errno));
+                free(p);
+                return -1;
+            }
+            p[i] = c;
+        }
+    }
+    free(p);
+    return 0;
+}
+
+int sl_safe_name(const char *name)
+{
+    size_t n = strlen(name);
+    if (n == 0 || n > 64 || name[0] == '.') return 0;
+    for (size_t i = 0; i < n; i++) {
+        char c = name[i];
+        int ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                 c == '_' || c == '-' || c == '.';
+        if (!ok) return 0;
+    }
+    return 1;
+}
+
+char *sl_path_join(const char *dir, const char *rel)
+{
+    if (!rel || !*rel || rel[0] == '/') return NULL;
+    const char *s = rel;
+    while (*s) {
+        const char *t = strchr(s, '/');
+        size_t len = t ? (size_t)(t - s) : strlen(s);
+        if (len == 2 && s[0] == '.' && s[1] == '.') return NULL;
+        s += len;
+        if (*s == '/') s++;
+    }
+    return sl_aprintf("%s/%s", dir, rel);
+}
+
+char *sl_dirname(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    if (!slash) return sl_strdup(".");
+    if (slash == path) return sl_strdup("/");
+    return sl_strndup(path, (size_t)(slash - path));
+}
+
+double sl_wall_time(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+double sl_cpu_time(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void sl_fmt_double(char *out, size_t n, double v)
+{
+    if (!isfinite(v)) {
+        snprintf(out, n, "nan");
+        return;
+    }
+    if (v == 0) {
+        snprintf(out, n, "0");
+        return;
+    }
+    snprintf(out, n, "%.10g", v);
+}
+
+int sl_edit_distance(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b);
+    if (la > 64 || lb > 64) return 255;
+    int row[65];
+    for (size_t j = 0; j <= lb; j++) row[j] = (int)j;
+    for (size_t i = 1; i <= la; i++) {
+        int prev = row[0];
+        row[0] = (int)i;
+        for (size_t j = 1; j <= lb; j++) {
+            int cur = row[j];
+            int sub = prev + (a[i - 1] != b[j - 1]);
+            int del = row[j] + 1, ins = row[j - 1] + 1;
+            int m = sub < del ? sub : del;
+            row[j] = m < ins ? m : ins;
+            prev = cur;
+        }
+    }
+    return row[lb] > 255 ? 255 : row[lb];
+}
+
+void sl_sha256_hex(const void *data, size_t n, char out[65])
+{
+    unsigned char md[32];
+    unsigned int mdlen = 0;
+    EVP_Digest(data, n, md, &mdlen, EVP_sha256(), NULL);
+    for (unsigned i = 0; i < 32; i++) snprintf(out + 2 * i, 3, "%02x", md[i]);
+    out[64] = 0;
+}

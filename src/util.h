@@ -1,0 +1,102 @@
+/*
+** util.h -- small shared helpers for every shiftlab module: checked allocation,
+** error messages, atomic file output, directory creation and safe path joining.
+**
+** Ownership: functions that return heap memory say so; the caller frees it with
+** free(). Allocation failure aborts with a preallocated message (an out-of-memory
+** condition in a batch tool is not recoverable in any useful way).
+*/
+#ifndef SL_UTIL_H
+#define SL_UTIL_H
+
+#include <stddef.h>
+#include <stdio.h>
+#include <stdarg.h>
+
+/* Exit codes of the command-line contract (design.md section 3). */
+enum { SL_EXIT_OK = 0, SL_EXIT_DIFF = 1, SL_EXIT_INPUT = 2, SL_EXIT_SOLVER = 3 };
+
+/* Error record: a status code and a message, filled by the module that failed. */
+typedef struct sl_err {
+    int code;        /* 0 OK, otherwise an SL_EXIT_* value */
+    char msg[1024];  /* "file:line: key: message" where it applies */
+} sl_err;
+
+/* Sets e->code and formats e->msg (printf style). Returns -1 so callers can
+** write `return sl_seterr(e, 2, "...")`. e may be NULL (then it only returns). */
+int sl_seterr(sl_err *e, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* Checked allocation: abort with a clear message on failure or on size overflow. */
+void *sl_malloc(size_t n);
+void *sl_calloc(size_t count, size_t size);
+void *sl_realloc(void *p, size_t n);
+void *sl_reallocarray(void *p, size_t count, size_t size);
+char *sl_strdup(const char *s);
+char *sl_strndup(const char *s, size_t n);
+/* printf into a fresh heap string. */
+char *sl_aprintf(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/* Growable byte buffer used by writers (CSV, JSON, HTML, SVG...). */
+typedef struct sl_buf {
+    char *data;
+    size_t len, cap;
+} sl_buf;
+void sl_buf_put(sl_buf *b, const void *p, size_t n);
+void sl_buf_puts(sl_buf *b, const char *s);
+void sl_buf_printf(sl_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void sl_buf_free(sl_buf *b);
+
+/* Writes n bytes to path atomically: a temporary file in the same directory
+** ("path.tmp.PID"), flushed, then renamed over path. On failure nothing is left
+** at path that was not there before, the temporary is removed, and e says why.
+** Returns 0 or -1. */
+int sl_write_file_atomic(const char *path, const void *data, size_t n, sl_err *e);
+
+/* Streaming variant: sl_atomic_open returns a FILE* on the temporary name;
+** sl_atomic_commit closes, checks for write errors and renames; sl_atomic_abort
+** closes and removes the temporary. */
+typedef struct sl_atomic {
+    FILE *fp;
+    char *path;
+    char *tmp;
+} sl_atomic;
+int sl_atomic_open(sl_atomic *a, const char *path, sl_err *e);
+int sl_atomic_commit(sl_atomic *a, sl_err *e);
+void sl_atomic_abort(sl_atomic *a);
+
+/* Reads a whole file into a NUL-terminated heap buffer (caller frees). Returns
+** NULL and fills e on failure (missing file, directory, read error, or larger
+** than max_bytes). *len may be NULL. */
+char *sl_read_file(const char *path, size_t max_bytes, size_t *len, sl_err *e);
+
+/* mkdir -p. Returns 0 or -1 with e filled. Refuses to follow a symlink for any
+** component below `root` (root itself may be anything the user gave). */
+int sl_mkdirs(const char *path, sl_err *e);
+
+/* Is name a safe single path component (letters, digits, '_', '-', '.', not
+** starting with '.', at most 64 chars)? Used for case ids, figure names. */
+int sl_safe_name(const char *name);
+
+/* Joins dir and a relative path; returns NULL if rel is absolute or contains a
+** ".." component (so nothing from a scenario can escape the output directory). */
+char *sl_path_join(const char *dir, const char *rel);
+
+/* Directory part of a path ("." when none); caller frees. */
+char *sl_dirname(const char *path);
+
+/* Monotonic wall clock and process CPU time in seconds. */
+double sl_wall_time(void);
+double sl_cpu_time(void);
+
+/* Formats a double for CSV/JSON output: shortest representation with 10
+** significant digits, "null"-safe (non-finite values print as "nan"). */
+void sl_fmt_double(char *out, size_t n, double v);
+
+/* Levenshtein distance (for "did you mean" hints), capped at 255. */
+int sl_edit_distance(const char *a, const char *b);
+
+/* SHA-256 of data as 64 hex chars + NUL into out[65] (for scenario hashes). */
+void sl_sha256_hex(const void *data, size_t n, char out[65]);
+
+#endif
