@@ -15,7 +15,7 @@ PKGS    = cairo pangocairo pangoft2 fontconfig osmesa libwebp libwebpmux libwebp
           inih lapacke libcrypto
 PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
 PKG_LIBS   := $(shell pkg-config --libs $(PKGS) 2>/dev/null)
-SUNDIALS_LIBS = -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense \
+SUNDIALS_LIBS = -lsundials_cvodes -lsundials_nvecserial -lsundials_sunmatrixdense \
                 -lsundials_sunlinsoldense
 ALL_CFLAGS = -std=c11 -D_GNU_SOURCE $(CFLAGS) $(SANITIZE) $(WARN) -MMD -MP -Isrc -Irender \
              $(PKG_CFLAGS)

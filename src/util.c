@@ -2,7 +2,7 @@
 ** util.c -- checked allocation, error records, atomic output files, paths,
 ** timing and hashing shared by the core and the renderers.
 */
-#define _GNU_SOURCE
+
 #include "util.h"
 
 #include <errno.h>
@@ -341,6 +341,46 @@ void sl_fmt_double(char *out, size_t n, double v)
         return;
     }
     snprintf(out, n, "%.10g", v);
+}
+
+int sl_fmt_g9(char *out, double v)
+{
+    static const double P10[] = {1e-4, 1e-3, 1e-2, 1e-1, 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10,
+                                 1e11, 1e12, 1e13, 1e14, 1e15, 1e16};
+    if (!isfinite(v)) {
+        memcpy(out, "nan", 4);
+        return 3;
+    }
+    if (v == 0) {
+        memcpy(out, "0", 2);
+        return 1;
+    }
+    double a = fabs(v);
+    if (a < 1e-4 || a >= 1e9) return snprintf(out, 32, "%.9g", v);
+    int e10 = -4;
+    while (e10 < 8 && a >= P10[e10 + 5]) e10++; /* a in [10^e10, 10^(e10+1)) */
+    int d = 8 - e10; /* decimals for 9 significant digits */
+    if (d < 0) d = 0;
+    if (d > 12) d = 12;
+    unsigned long long n = (unsigned long long)llround(a * P10[d + 4]);
+    char tmp[32];
+    int len = 0;
+    do {
+        tmp[len++] = (char)('0' + n % 10);
+        n /= 10;
+    } while (n || len <= d);
+    /* tmp holds digits reversed; the first d are decimals */
+    int start = 0;
+    while (start < d && tmp[start] == '0') start++; /* trailing zeros of decimals */
+    int w = 0;
+    if (v < 0) out[w++] = '-';
+    for (int i = len - 1; i >= d; i--) out[w++] = tmp[i];
+    if (start < d) {
+        out[w++] = '.';
+        for (int i = d - 1; i >= start; i--) out[w++] = tmp[i];
+    }
+    out[w] = 0;
+    return w;
 }
 
 int sl_edit_distance(const char *a, const char *b)

@@ -93,6 +93,11 @@ double sl_cpu_time(void);
 ** significant digits, "null"-safe (non-finite values print as "nan"). */
 void sl_fmt_double(char *out, size_t n, double v);
 
+/* Fast formatter for bulk CSV output: 9 significant digits, shortest form
+** (trailing zeros dropped), "nan" for non-finite. out needs 32 bytes.
+** Returns the length written. */
+int sl_fmt_g9(char *out, double v);
+
 /* Levenshtein distance (for "did you mean" hints), capped at 255. */
 int sl_edit_distance(const char *a, const char *b);
 

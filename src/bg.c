@@ -1,0 +1,1269 @@
+/*
+** bg.c -- bond-graph storage, sequential causality assignment, derivative-
+** causality elimination and compilation into a flat evaluation program.
+**
+** Each bond b carries two variables, v[2b] = effort and v[2b+1] = flow. After
+** causality assignment every variable has exactly one producing equation:
+** the effort of bond b is produced by the node that does not receive effort
+** (the end opposite the causal stroke), the flow by the node that does. The
+** equations are sorted topologically into ops; a cycle is an algebraic loop.
+*/
+#include "bg.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct node {
+    char *name;
+    int kind;
+    double value;
+    double x0;       /* initial speed (I) or displacement (C) */
+    int hint;
+    bg_law *law;
+    bg_signal sig;
+    int has_sig;
+    int nb;          /* bonds attached */
+    int *bonds;
+} node;
+
+typedef struct bond {
+    int from, to;
+} bond;
+
+struct bg_graph {
+    node *nodes;
+    int nn, capn;
+    bond *bonds;
+    int nbd, capb;
+};
+
+/* Op types of the evaluation program. */
+enum {
+    OP_LIN,      /* v[dst] = sum c[k] * v[src[k]] */
+    OP_IFLOW,    /* v[dst] = s * flow of inertia slot a (from state) */
+    OP_CEFF,     /* v[dst] = s * k * x[a] */
+    OP_CLAW,     /* v[dst] = s * law(x[a]) */
+    OP_SRC,      /* v[dst] = const or signal */
+    OP_RLIN_E,   /* v[dst] = s * r * s*v[a]  (effort from flow) */
+    OP_RLIN_F,   /* v[dst] = (v[a]) / r */
+    OP_RLAW,     /* v[dst] = s * law(s*v[a]) */
+    OP_TFMOD,    /* v[dst] = mod(t,x)^pw * v[a] */
+    OP_DSLOT,    /* v[dst] = effort of eliminated inertia slot a */
+};
+
+typedef struct op {
+    int type;
+    int dst;
+    int a;          /* source var or state index */
+    int n, off;     /* OP_LIN terms */
+    double c;       /* coefficient / constant */
+    int sgn;
+    int pw;         /* TF modulus power: +1 or -1 */
+    int node;
+    int li;         /* law index for OP_RLAW / OP_CLAW */
+} op;
+
+struct bg_prog {
+    bg_graph *g;
+    int nb;
+    int *erecv;       /* per bond: node receiving effort */
+    double *v;        /* 2*nb variables */
+    op *ops;
+    int nops;
+    int *lsrc;
+    double *lc;
+    int nl;
+    /* states */
+    int nx;
+    int nI, nC, nZ;   /* momenta, displacements, law states */
+    int *xnode;       /* node owning each state */
+    char **xname;
+    const char **xunit;
+    double *x0;
+    /* inertia data */
+    int *inode;       /* inertia nodes in integral causality */
+    int *ibond;
+    int *isgn;
+    double *minv;     /* nI x nI inverse mass matrix (NULL if diagonal) */
+    double *mass;     /* nI x nI mass matrix */
+    double *ifl;      /* current inertia flows */
+    /* eliminated inertias */
+    int nD;
+    int *dnode, *dbond, *dsgn;
+    double *G;        /* nD x nI: f_d = G f */
+    double *dval;     /* efforts of eliminated inertias (slot values) */
+    /* storage derivative sources */
+    int *cbond, *csgn;     /* per C state */
+    /* laws */
+    int nlaw;
+    int *lawnode, *lawin, *lawsgn, *lawz, *lawroot, *lawkind;  /* lawkind: 0 R, 1 C */
+    int nroots;
+    /* derivative ops: xdot[i] = s * v[var] */
+    int *dvar;
+    int *dsg;
+    double *invI;     /* 1/I for the diagonal case */
+    double *lawval;   /* last input of each law */
+    double *xd;       /* scratch state derivative */
+    double *fdot;     /* scratch inertia accelerations */
+    double zscratch[64];
+};
+
+/* ------------------------------------------------------------------------ */
+
+bg_graph *bg_new(void)
+{
+    return sl_calloc(1, sizeof(bg_graph));
+}
+
+void bg_free(bg_graph **gp)
+{
+    if (!gp || !*gp) return;
+    bg_graph *g = *gp;
+    for (int i = 0; i < g->nn; i++) {
+        free(g->nodes[i].name);
+        free(g->nodes[i].bonds);
+    }
+    free(g->nodes);
+    free(g->bonds);
+    free(g);
+    *gp = NULL;
+}
+
+static const char *KIND_NAMES[BG_NKINDS] = {"I", "C", "R", "Se", "Sf", "TF", "GY", "0", "1"};
+
+const char *bg_kind_name(int kind)
+{
+    return (kind >= 0 && kind < BG_NKINDS) ? KIND_NAMES[kind] : "?";
+}
+
+int bg_find(const bg_graph *g, const char *name)
+{
+    for (int i = 0; i < g->nn; i++)
+        if (strcmp(g->nodes[i].name, name) == 0) return i;
+    return -1;
+}
+
+int bg_add(bg_graph *g, int kind, const char *name, double value, sl_err *e)
+{
+    if (kind < 0 || kind >= BG_NKINDS) return sl_seterr(e, SL_EXIT_INPUT, "%s: bad element kind", name);
+    if (bg_find(g, name) >= 0)
+        return sl_seterr(e, SL_EXIT_INPUT, "duplicate element name '%s'", name);
+    int needpos = kind == BG_I || kind == BG_C || kind == BG_TF || kind == BG_GY;
+    if (!isfinite(value) && kind != BG_J0 && kind != BG_J1)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: value is not finite", name);
+    if (needpos && !(value > 0) && kind != BG_TF && kind != BG_GY)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: %s value must be > 0 (got %g)", name,
+                         bg_kind_name(kind), value);
+    if ((kind == BG_TF || kind == BG_GY) && value == 0)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: %s modulus must be non-zero", name,
+                         bg_kind_name(kind));
+    if (kind == BG_R && value < 0)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: resistance must be >= 0 (got %g)", name, value);
+    if (g->nn == g->capn) {
+        g->capn = g->capn ? 2 * g->capn : 16;
+        g->nodes = sl_reallocarray(g->nodes, (size_t)g->capn, sizeof(node));
+    }
+    node *n = &g->nodes[g->nn];
+    memset(n, 0, sizeof *n);
+    n->name = sl_strdup(name);
+    n->kind = kind;
+    n->value = value;
+    return g->nn++;
+}
+
+static int max_bonds(int kind)
+{
+    switch (kind) {
+    case BG_TF:
+    case BG_GY: return 2;
+    case BG_J0:
+    case BG_J1: return 1 << 20;
+    default: return 1;
+    }
+}
+
+int bg_bond(bg_graph *g, int from, int to, sl_err *e)
+{
+    if (from < 0 || from >= g->nn || to < 0 || to >= g->nn)
+        return sl_seterr(e, SL_EXIT_INPUT, "bond to an unknown node");
+    if (from == to)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: bond to itself", g->nodes[from].name);
+    int ends[2] = {from, to};
+    for (int k = 0; k < 2; k++) {
+        node *n = &g->nodes[ends[k]];
+        if (n->nb >= max_bonds(n->kind))
+            return sl_seterr(e, SL_EXIT_INPUT, "%s: %s element has too many bonds", n->name,
+                             bg_kind_name(n->kind));
+    }
+    if (g->nbd == g->capb) {
+        g->capb = g->capb ? 2 * g->capb : 16;
+        g->bonds = sl_reallocarray(g->bonds, (size_t)g->capb, sizeof(bond));
+    }
+    int b = g->nbd++;
+    g->bonds[b].from = from;
+    g->bonds[b].to = to;
+    for (int k = 0; k < 2; k++) {
+        node *n = &g->nodes[ends[k]];
+        n->bonds = sl_reallocarray(n->bonds, (size_t)n->nb + 1, sizeof(int));
+        n->bonds[n->nb++] = b;
+    }
+    return b;
+}
+
+int bg_set_law(bg_graph *g, int id, bg_law *law, sl_err *e)
+{
+    if (id < 0 || id >= g->nn) return sl_seterr(e, SL_EXIT_INPUT, "law on unknown node");
+    node *n = &g->nodes[id];
+    if (n->kind != BG_R && n->kind != BG_C)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: laws attach to R or C elements only", n->name);
+    n->law = law;
+    return 0;
+}
+
+int bg_set_signal(bg_graph *g, int id, bg_signal sig, sl_err *e)
+{
+    if (id < 0 || id >= g->nn) return sl_seterr(e, SL_EXIT_INPUT, "signal on unknown node");
+    node *n = &g->nodes[id];
+    if (n->kind != BG_SE && n->kind != BG_SF && n->kind != BG_TF && n->kind != BG_GY)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: signals modulate Se, Sf, TF or GY only",
+                         n->name);
+    n->sig = sig;
+    n->has_sig = 1;
+    return 0;
+}
+
+int bg_set_initial(bg_graph *g, int id, double value, sl_err *e)
+{
+    if (id < 0 || id >= g->nn) return sl_seterr(e, SL_EXIT_INPUT, "initial value on unknown node");
+    if (!isfinite(value)) return sl_seterr(e, SL_EXIT_INPUT, "%s: initial value not finite",
+                                           g->nodes[id].name);
+    g->nodes[id].x0 = value;
+    return 0;
+}
+
+int bg_set_hint(bg_graph *g, int id, int hint, sl_err *e)
+{
+    if (id < 0 || id >= g->nn) return sl_seterr(e, SL_EXIT_INPUT, "hint on unknown node");
+    g->nodes[id].hint = hint;
+    return 0;
+}
+
+int bg_node_count(const bg_graph *g) { return g->nn; }
+int bg_bond_count(const bg_graph *g) { return g->nbd; }
+const char *bg_node_name(const bg_graph *g, int id) { return g->nodes[id].name; }
+int bg_node_kind(const bg_graph *g, int id) { return g->nodes[id].kind; }
+double bg_node_value(const bg_graph *g, int id) { return g->nodes[id].value; }
+int bg_bond_from(const bg_graph *g, int b) { return g->bonds[b].from; }
+int bg_bond_to(const bg_graph *g, int b) { return g->bonds[b].to; }
+
+/* ------------------------------------------------------------------------
+** Causality assignment.
+*/
+
+
+static int other_end(const bg_graph *g, int b, int n)
+{
+    return g->bonds[b].from == n ? g->bonds[b].to : g->bonds[b].from;
+}
+
+/* The junction a bond touches (for messages), else its `to` node. */
+static const char *bond_junction_name(const bg_graph *g, int b)
+{
+    int f = g->bonds[b].from, t = g->bonds[b].to;
+    if (g->nodes[t].kind == BG_J0 || g->nodes[t].kind == BG_J1) return g->nodes[t].name;
+    if (g->nodes[f].kind == BG_J0 || g->nodes[f].kind == BG_J1) return g->nodes[f].name;
+    return g->nodes[t].name;
+}
+
+typedef struct cstate {
+    bg_graph *g;
+    int *erecv;
+    int *work;
+    int nwork;
+    sl_err *e;
+} cstate;
+
+static int assign(cstate *cs, int b, int recv)
+{
+    const bg_graph *g = cs->g;
+    if (cs->erecv[b] == recv) return 0;
+    if (cs->erecv[b] >= 0) {
+        int f = g->bonds[b].from, t = g->bonds[b].to;
+        return sl_seterr(cs->e, SL_EXIT_INPUT,
+                         "causal conflict on the bond %s -> %s at junction %s: both ends "
+                         "need to set its effort",
+                         g->nodes[f].name, g->nodes[t].name, bond_junction_name(g, b));
+    }
+    cs->erecv[b] = recv;
+    cs->work[cs->nwork++] = g->bonds[b].from;
+    cs->work[cs->nwork++] = g->bonds[b].to;
+    return 0;
+}
+
+/* Propagates forced causality through junctions, TFs and GYs. */
+static int propagate(cstate *cs)
+{
+    bg_graph *g = cs->g;
+    while (cs->nwork > 0) {
+        int n = cs->work[--cs->nwork];
+        node *nd = &g->nodes[n];
+        if (nd->kind == BG_J0 || nd->kind == BG_J1) {
+            int strong = 0, unas = 0, last = -1, s1 = -1, s2 = -1;
+            for (int k = 0; k < nd->nb; k++) {
+                int b = nd->bonds[k];
+                int r = cs->erecv[b];
+                if (r < 0) {
+                    unas++;
+                    last = b;
+                    continue;
+                }
+                /* strong bond: effort into a 0-junction, flow into a 1-junction */
+                int is_strong = nd->kind == BG_J0 ? (r == n) : (r != n);
+                if (is_strong) {
+                    strong++;
+                    if (s1 < 0) s1 = b; else s2 = b;
+                }
+            }
+            if (strong > 1) {
+                return sl_seterr(cs->e, SL_EXIT_INPUT,
+                                 "causal conflict at %s-junction %s: %s and %s both impose its "
+                                 "%s",
+                                 bg_kind_name(nd->kind), nd->name,
+                                 g->nodes[other_end(g, s1, n)].name,
+                                 g->nodes[other_end(g, s2, n)].name,
+                                 nd->kind == BG_J0 ? "effort" : "flow");
+            }
+            if (strong == 1) {
+                for (int k = 0; k < nd->nb; k++) {
+                    int b = nd->bonds[k];
+                    if (cs->erecv[b] >= 0) continue;
+                    if (assign(cs, b, nd->kind == BG_J0 ? other_end(g, b, n) : n) != 0) return -1;
+                }
+            } else if (unas == 1) {
+                if (assign(cs, last, nd->kind == BG_J0 ? n : other_end(g, last, n)) != 0)
+                    return -1;
+            } else if (unas == 0 && nd->nb > 0) {
+                return sl_seterr(cs->e, SL_EXIT_INPUT,
+                                 "causal conflict at %s-junction %s: nothing imposes its %s",
+                                 bg_kind_name(nd->kind), nd->name,
+                                 nd->kind == BG_J0 ? "effort" : "flow");
+            }
+        } else if ((nd->kind == BG_TF || nd->kind == BG_GY) && nd->nb == 2) {
+            int b1 = nd->bonds[0], b2 = nd->bonds[1];
+            int a1 = cs->erecv[b1] >= 0, a2 = cs->erecv[b2] >= 0;
+            if (a1 == a2) {
+                if (a1) {
+                    int in1 = cs->erecv[b1] == n, in2 = cs->erecv[b2] == n;
+                    int ok = nd->kind == BG_TF ? (in1 != in2) : (in1 == in2);
+                    if (!ok)
+                        return sl_seterr(cs->e, SL_EXIT_INPUT,
+                                         "causal conflict at %s %s: both ports %s effort",
+                                         bg_kind_name(nd->kind), nd->name,
+                                         in1 ? "receive" : "impose");
+                }
+                continue;
+            }
+            int bs = a1 ? b1 : b2, bo = a1 ? b2 : b1;
+            int in = cs->erecv[bs] == n;
+            int want_in = nd->kind == BG_TF ? !in : in;
+            if (assign(cs, bo, want_in ? n : other_end(g, bo, n)) != 0) return -1;
+        }
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------------
+** Equations and ordering.
+*/
+
+typedef struct eq {
+    int type;
+    int dst;
+    int node;
+    int ndep;
+    int dep[2];        /* OP_LIN deps come from terms */
+    int n, off;        /* OP_LIN terms into tsrc/tc */
+    double c;
+    int sgn, pw, a, li;
+} eq;
+
+typedef struct eqset {
+    eq *q;
+    int nq, cap;
+    int *tsrc;
+    double *tc;
+    int nt, tcap;
+} eqset;
+
+static eq *eq_new(eqset *s, int type, int dst, int nodeid)
+{
+    if (s->nq == s->cap) {
+        s->cap = s->cap ? 2 * s->cap : 64;
+        s->q = sl_reallocarray(s->q, (size_t)s->cap, sizeof(eq));
+    }
+    eq *q = &s->q[s->nq++];
+    memset(q, 0, sizeof *q);
+    q->type = type;
+    q->dst = dst;
+    q->node = nodeid;
+    q->sgn = 1;
+    q->pw = 1;
+    return q;
+}
+
+static void eq_term(eqset *s, eq *q, int src, double c)
+{
+    if (s->nt == s->tcap) {
+        s->tcap = s->tcap ? 2 * s->tcap : 128;
+        s->tsrc = sl_reallocarray(s->tsrc, (size_t)s->tcap, sizeof(int));
+        s->tc = sl_reallocarray(s->tc, (size_t)s->tcap, sizeof(double));
+    }
+    if (q->n == 0) q->off = s->nt;
+    s->tsrc[s->nt] = src;
+    s->tc[s->nt] = c;
+    s->nt++;
+    q->n++;
+}
+
+#define EV(b) (2 * (b))
+#define FV(b) (2 * (b) + 1)
+
+static int sgn_at(const bg_graph *g, int b, int n)
+{
+    return g->bonds[b].to == n ? 1 : -1;
+}
+
+/* Gauss-Jordan inverse of an n x n matrix (row-major). Returns -1 if singular. */
+static int mat_inverse(int n, const double *a, double *inv)
+{
+    double *m = sl_malloc(sizeof(double) * (size_t)(n * 2 * n));
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < 2 * n; j++)
+            m[i * 2 * n + j] = j < n ? a[i * n + j] : (j - n == i);
+    int rc = 0;
+    for (int c = 0; c < n && rc == 0; c++) {
+        int piv = c;
+        for (int r = c + 1; r < n; r++)
+            if (fabs(m[r * 2 * n + c]) > fabs(m[piv * 2 * n + c])) piv = r;
+        if (fabs(m[piv * 2 * n + c]) < 1e-300) {
+            rc = -1;
+            break;
+        }
+        if (piv != c)
+            for (int j = 0; j < 2 * n; j++) {
+                double t = m[c * 2 * n + j];
+                m[c * 2 * n + j] = m[piv * 2 * n + j];
+                m[piv * 2 * n + j] = t;
+            }
+        double d = m[c * 2 * n + c];
+        for (int j = 0; j < 2 * n; j++) m[c * 2 * n + j] /= d;
+        for (int r = 0; r < n; r++) {
+            if (r == c) continue;
+            double f = m[r * 2 * n + c];
+            if (f == 0) continue;
+            for (int j = 0; j < 2 * n; j++) m[r * 2 * n + j] -= f * m[c * 2 * n + j];
+        }
+    }
+    if (rc == 0)
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++) inv[i * n + j] = m[i * 2 * n + n + j];
+    free(m);
+    return rc;
+}
+
+void bg_prog_free(bg_prog **pp)
+{
+    if (!pp || !*pp) return;
+    bg_prog *p = *pp;
+    free(p->erecv);
+    free(p->v);
+    free(p->ops);
+    free(p->lsrc);
+    free(p->lc);
+    free(p->xnode);
+    if (p->xname)
+        for (int i = 0; i < p->nx; i++) free(p->xname[i]);
+    free(p->xname);
+    free(p->xunit);
+    free(p->x0);
+    free(p->inode);
+    free(p->ibond);
+    free(p->isgn);
+    free(p->minv);
+    free(p->mass);
+    free(p->ifl);
+    free(p->dnode);
+    free(p->dbond);
+    free(p->dsgn);
+    free(p->G);
+    free(p->dval);
+    free(p->cbond);
+    free(p->csgn);
+    free(p->lawnode);
+    free(p->lawin);
+    free(p->lawsgn);
+    free(p->lawz);
+    free(p->lawroot);
+    free(p->lawkind);
+    free(p->dvar);
+    free(p->dsg);
+    free(p->invI);
+    free(p->lawval);
+    free(p->xd);
+    free(p->fdot);
+    free(p);
+    *pp = NULL;
+}
+
+/* Evaluates the ops; probe mode (probe != NULL) computes only the linear
+** junction/TF/GY network: inertia flows and eliminated efforts come from the
+** probe vectors, every other producer gives 0. */
+static void run_ops(bg_prog *p, double t, const double *x, double *xdot, const double *pifl,
+                    const double *pd, unsigned char *taint);
+
+/* Sorts equations into ops (Kahn). Returns -1 with e on an algebraic loop. */
+static int order_eqs(bg_prog *p, eqset *s, sl_err *e)
+{
+    const bg_graph *g = p->g;
+    int nv = 2 * p->nb;
+    int *prod = sl_malloc(sizeof(int) * (size_t)nv);
+    for (int i = 0; i < nv; i++) prod[i] = -1;
+    for (int i = 0; i < s->nq; i++) {
+        if (prod[s->q[i].dst] >= 0) {
+            free(prod);
+            return sl_seterr(e, SL_EXIT_INPUT, "internal: variable produced twice at %s",
+                             g->nodes[s->q[i].node].name);
+        }
+        prod[s->q[i].dst] = i;
+    }
+    for (int v = 0; v < nv; v++)
+        if (prod[v] < 0) {
+            int b = v / 2;
+            free(prod);
+            return sl_seterr(e, SL_EXIT_INPUT,
+                             "causality left the %s of bond %s -> %s undetermined (junction %s)",
+                             v % 2 ? "flow" : "effort", g->nodes[g->bonds[b].from].name,
+                             g->nodes[g->bonds[b].to].name, bond_junction_name(g, b));
+        }
+    unsigned char *done = sl_calloc((size_t)s->nq, 1);
+    p->ops = sl_malloc(sizeof(op) * (size_t)s->nq);
+    p->lsrc = sl_malloc(sizeof(int) * (size_t)(s->nt + 1));
+    p->lc = sl_malloc(sizeof(double) * (size_t)(s->nt + 1));
+    p->nops = 0;
+    p->nl = 0;
+    int progress = 1;
+    while (progress) {
+        progress = 0;
+        for (int i = 0; i < s->nq; i++) {
+            if (done[i]) continue;
+            eq *q = &s->q[i];
+            int ready = 1;
+            if (q->type == OP_LIN) {
+                for (int k = 0; k < q->n && ready; k++)
+                    if (!done[prod[s->tsrc[q->off + k]]]) ready = 0;
+            } else {
+                for (int k = 0; k < q->ndep && ready; k++)
+                    if (!done[prod[q->dep[k]]]) ready = 0;
+            }
+            if (!ready) continue;
+            op *o = &p->ops[p->nops++];
+            o->type = q->type;
+            o->dst = q->dst;
+            o->a = q->a;
+            o->c = q->c;
+            o->sgn = q->sgn;
+            o->pw = q->pw;
+            o->node = q->node;
+            o->li = q->li;
+            o->n = q->n;
+            o->off = p->nl;
+            for (int k = 0; k < q->n; k++) {
+                p->lsrc[p->nl] = s->tsrc[q->off + k];
+                p->lc[p->nl] = s->tc[q->off + k];
+                p->nl++;
+            }
+            done[i] = 1;
+            progress = 1;
+        }
+    }
+    int rc = 0;
+    if (p->nops < s->nq) {
+        /* name an element and a junction on the loop */
+        const char *elem = NULL, *junc = NULL;
+        for (int i = 0; i < s->nq; i++) {
+            if (done[i]) continue;
+            int k = g->nodes[s->q[i].node].kind;
+            if (!elem && (k == BG_R || k == BG_C || k == BG_I || k == BG_TF || k == BG_GY))
+                elem = g->nodes[s->q[i].node].name;
+            if (!junc && (k == BG_J0 || k == BG_J1)) junc = g->nodes[s->q[i].node].name;
+        }
+        rc = sl_seterr(e, SL_EXIT_INPUT,
+                       "algebraic loop through element %s at junction %s: the causal graph "
+                       "has a zero-order loop (give one R a causality hint or add storage)",
+                       elem ? elem : "?", junc ? junc : "?");
+    }
+    free(done);
+    free(prod);
+    return rc;
+}
+
+bg_prog *bg_compile(bg_graph *g, sl_err *e)
+{
+    for (int i = 0; i < g->nn; i++) {
+        node *n = &g->nodes[i];
+        int need = (n->kind == BG_TF || n->kind == BG_GY) ? 2 : (n->kind <= BG_SF ? 1 : 0);
+        if ((need && n->nb != need) || (!need && n->nb < 2 &&
+                                        (n->kind == BG_J0 || n->kind == BG_J1) && n->nb == 0)) {
+            sl_seterr(e, SL_EXIT_INPUT, "%s: %s element has %d bond(s), needs %d (dangling?)",
+                      n->name, bg_kind_name(n->kind), n->nb, need ? need : 1);
+            return NULL;
+        }
+        if (n->kind == BG_TF || n->kind == BG_GY) {
+            int b0 = n->bonds[0], b1 = n->bonds[1];
+            int in0 = g->bonds[b0].to == i, in1 = g->bonds[b1].to == i;
+            if (in0 == in1) {
+                sl_seterr(e, SL_EXIT_INPUT,
+                          "%s: a %s needs one bond pointing in and one pointing out", n->name,
+                          bg_kind_name(n->kind));
+                return NULL;
+            }
+        }
+    }
+    bg_prog *p = sl_calloc(1, sizeof(bg_prog));
+    p->g = g;
+    p->nb = g->nbd;
+    p->erecv = sl_malloc(sizeof(int) * (size_t)(g->nbd + 1));
+    for (int b = 0; b < g->nbd; b++) p->erecv[b] = -1;
+    cstate cs = {g, p->erecv, sl_malloc(sizeof(int) * (size_t)(2 * g->nbd + 2)), 0, e};
+
+    /* 1. sources */
+    for (int i = 0; i < g->nn; i++) {
+        node *n = &g->nodes[i];
+        if (n->kind != BG_SE && n->kind != BG_SF) continue;
+        int b = n->bonds[0];
+        int recv = n->kind == BG_SE ? other_end(g, b, i) : i;
+        if (assign(&cs, b, recv) != 0 || propagate(&cs) != 0) goto fail;
+    }
+    /* 2. storage, integral causality preferred */
+    for (int i = 0; i < g->nn; i++) {
+        node *n = &g->nodes[i];
+        if (n->kind != BG_I && n->kind != BG_C) continue;
+        int b = n->bonds[0];
+        if (p->erecv[b] >= 0) continue;
+        int recv = n->kind == BG_I ? i : other_end(g, b, i);
+        if (assign(&cs, b, recv) != 0 || propagate(&cs) != 0) goto fail;
+    }
+    /* 3. R with a law or hint (fixed causality), then free R */
+    for (int pass = 0; pass < 2; pass++)
+        for (int i = 0; i < g->nn; i++) {
+            node *n = &g->nodes[i];
+            if (n->kind != BG_R) continue;
+            int fixed = n->law != NULL || n->hint != 0;
+            if ((pass == 0) != fixed) continue;
+            int b = n->bonds[0];
+            int want = (n->hint == 2) ? i : other_end(g, b, i);
+            if (p->erecv[b] >= 0) {
+                if (n->law && p->erecv[b] != want) {
+                    sl_seterr(e, SL_EXIT_INPUT,
+                              "%s at junction %s: its law needs the flow as input (resistance "
+                              "causality) but the graph imposes its effort",
+                              n->name, bond_junction_name(g, b));
+                    goto fail;
+                }
+                continue;
+            }
+            if (assign(&cs, b, want) != 0 || propagate(&cs) != 0) goto fail;
+        }
+    /* 4. anything left (zero-order structure): choose and propagate */
+    for (int b = 0; b < g->nbd; b++) {
+        if (p->erecv[b] >= 0) continue;
+        if (assign(&cs, b, g->bonds[b].to) != 0 || propagate(&cs) != 0) goto fail;
+    }
+    free(cs.work);
+    cs.work = NULL;
+
+    /* count states */
+    int nI = 0, nC = 0, nD = 0, nZ = 0, nlaw = 0, nroots = 0;
+    for (int i = 0; i < g->nn; i++) {
+        node *n = &g->nodes[i];
+        int b = n->nb ? n->bonds[0] : -1;
+        if (n->kind == BG_I) {
+            if (p->erecv[b] == i) nI++; else nD++;
+        } else if (n->kind == BG_C) {
+            if (p->erecv[b] == i) {
+                sl_seterr(e, SL_EXIT_INPUT,
+                          "%s at junction %s is forced into derivative causality (its "
+                          "displacement is fixed by other compliances); merge the springs "
+                          "or add a damper",
+                          n->name, bond_junction_name(g, b));
+                goto fail2;
+            }
+            nC++;
+        }
+        if (n->law) {
+            nlaw++;
+            nZ += n->law->cls->nstates;
+            nroots += n->law->cls->nroots;
+        }
+    }
+    p->nI = nI;
+    p->nC = nC;
+    p->nZ = nZ;
+    p->nD = nD;
+    p->nx = nI + nC + nZ;
+    p->nlaw = nlaw;
+    p->nroots = nroots;
+    p->v = sl_calloc((size_t)(2 * g->nbd + 2), sizeof(double));
+    p->xnode = sl_calloc((size_t)p->nx + 1, sizeof(int));
+    p->xname = sl_calloc((size_t)p->nx + 1, sizeof(char *));
+    p->xunit = sl_calloc((size_t)p->nx + 1, sizeof(char *));
+    p->x0 = sl_calloc((size_t)p->nx + 1, sizeof(double));
+    p->inode = sl_calloc((size_t)nI + 1, sizeof(int));
+    p->ibond = sl_calloc((size_t)nI + 1, sizeof(int));
+    p->isgn = sl_calloc((size_t)nI + 1, sizeof(int));
+    p->ifl = sl_calloc((size_t)nI + 1, sizeof(double));
+    p->dnode = sl_calloc((size_t)nD + 1, sizeof(int));
+    p->dbond = sl_calloc((size_t)nD + 1, sizeof(int));
+    p->dsgn = sl_calloc((size_t)nD + 1, sizeof(int));
+    p->dval = sl_calloc((size_t)nD + 1, sizeof(double));
+    p->cbond = sl_calloc((size_t)nC + 1, sizeof(int));
+    p->csgn = sl_calloc((size_t)nC + 1, sizeof(int));
+    p->lawnode = sl_calloc((size_t)nlaw + 1, sizeof(int));
+    p->lawin = sl_calloc((size_t)nlaw + 1, sizeof(int));
+    p->lawsgn = sl_calloc((size_t)nlaw + 1, sizeof(int));
+    p->lawz = sl_calloc((size_t)nlaw + 1, sizeof(int));
+    p->lawroot = sl_calloc((size_t)nlaw + 1, sizeof(int));
+    p->lawkind = sl_calloc((size_t)nlaw + 1, sizeof(int));
+    p->dvar = sl_calloc((size_t)p->nx + 1, sizeof(int));
+    p->dsg = sl_calloc((size_t)p->nx + 1, sizeof(int));
+
+    eqset s = {0};
+    int iI = 0, iD = 0, iC = 0, il = 0, iz = nI + nC, ir = 0;
+    for (int i = 0; i < g->nn; i++) {
+        node *n = &g->nodes[i];
+        int b = n->nb ? n->bonds[0] : -1;
+        int sg = b >= 0 ? sgn_at(g, b, i) : 1;
+        eq *q;
+        switch (n->kind) {
+        case BG_SE:
+        case BG_SF:
+            q = eq_new(&s, OP_SRC, n->kind == BG_SE ? EV(b) : FV(b), i);
+            q->c = n->value;
+            break;
+        case BG_I:
+            if (p->erecv[b] == i) {
+                q = eq_new(&s, OP_IFLOW, FV(b), i);
+                q->a = iI;
+                q->sgn = sg;
+                p->inode[iI] = i;
+                p->ibond[iI] = b;
+                p->isgn[iI] = sg;
+                p->xnode[iI] = i;
+                p->xname[iI] = sl_aprintf("p.%s", n->name);
+                p->xunit[iI] = "N*m*s";
+                p->dvar[iI] = EV(b);
+                p->dsg[iI] = sg;
+                iI++;
+            } else {
+                q = eq_new(&s, OP_DSLOT, EV(b), i);
+                q->a = iD;
+                q->sgn = sg;
+                p->dnode[iD] = i;
+                p->dbond[iD] = b;
+                p->dsgn[iD] = sg;
+                iD++;
+            }
+            break;
+        case BG_C: {
+            int xi = nI + iC;
+            p->cbond[iC] = b;
+            p->csgn[iC] = sg;
+            p->xnode[xi] = i;
+            p->xname[xi] = sl_aprintf("q.%s", n->name);
+            p->xunit[xi] = "rad";
+            p->x0[xi] = n->x0;
+            p->dvar[xi] = FV(b);
+            p->dsg[xi] = sg;
+            if (n->law) {
+                q = eq_new(&s, OP_CLAW, EV(b), i);
+                q->a = xi;
+                q->li = il;
+            } else {
+                q = eq_new(&s, OP_CEFF, EV(b), i);
+                q->a = xi;
+                q->c = n->value;
+            }
+            q->sgn = sg;
+            iC++;
+            break;
+        }
+        case BG_R:
+            if (p->erecv[b] != i) {
+                if (n->law) {
+                    q = eq_new(&s, OP_RLAW, EV(b), i);
+                    q->li = il;
+                } else {
+                    q = eq_new(&s, OP_RLIN_E, EV(b), i);
+                    q->c = n->value;
+                }
+                q->ndep = 1;
+                q->dep[0] = FV(b);
+                q->a = FV(b);
+                q->sgn = sg;
+            } else {
+                if (n->value <= 0) {
+                    sl_seterr(e, SL_EXIT_INPUT,
+                              "%s at junction %s: zero resistance in conductance causality",
+                              n->name, bond_junction_name(g, b));
+                    goto fail3;
+                }
+                q = eq_new(&s, OP_RLIN_F, FV(b), i);
+                q->c = n->value;
+                q->ndep = 1;
+                q->dep[0] = EV(b);
+                q->a = EV(b);
+            }
+            break;
+        case BG_TF:
+        case BG_GY: {
+            int b0 = n->bonds[0], b1 = n->bonds[1];
+            int bin = g->bonds[b0].to == i ? b0 : b1;
+            int bout = bin == b0 ? b1 : b0;
+            double m = n->value;
+            int recv_in = p->erecv[bin] == i;
+            int dst[2], src[2], pw[2];
+            if (n->kind == BG_TF) {
+                if (recv_in) { /* e_out = e_in/m, f_in = f_out/m */
+                    dst[0] = EV(bout); src[0] = EV(bin); pw[0] = -1;
+                    dst[1] = FV(bin); src[1] = FV(bout); pw[1] = -1;
+                } else {       /* e_in = m e_out, f_out = m f_in */
+                    dst[0] = EV(bin); src[0] = EV(bout); pw[0] = 1;
+                    dst[1] = FV(bout); src[1] = FV(bin); pw[1] = 1;
+                }
+            } else {
+                if (recv_in) { /* f_out = e_in/r, f_in = e_out/r */
+                    dst[0] = FV(bout); src[0] = EV(bin); pw[0] = -1;
+                    dst[1] = FV(bin); src[1] = EV(bout); pw[1] = -1;
+                } else {       /* e_in = r f_out, e_out = r f_in */
+                    dst[0] = EV(bin); src[0] = FV(bout); pw[0] = 1;
+                    dst[1] = EV(bout); src[1] = FV(bin); pw[1] = 1;
+                }
+            }
+            for (int k = 0; k < 2; k++) {
+                if (n->has_sig) {
+                    q = eq_new(&s, OP_TFMOD, dst[k], i);
+                    q->a = src[k];
+                    q->ndep = 1;
+                    q->dep[0] = src[k];
+                    q->pw = pw[k];
+                } else {
+                    q = eq_new(&s, OP_LIN, dst[k], i);
+                    eq_term(&s, q, src[k], pw[k] > 0 ? m : 1.0 / m);
+                }
+            }
+            break;
+        }
+        case BG_J0:
+        case BG_J1: {
+            int strong = -1;
+            for (int k = 0; k < n->nb; k++) {
+                int bb = n->bonds[k];
+                int is = n->kind == BG_J0 ? p->erecv[bb] == i : p->erecv[bb] != i;
+                if (is) strong = bb;
+            }
+            int common = n->kind == BG_J0 ? EV(strong) : FV(strong);
+            for (int k = 0; k < n->nb; k++) {
+                int bb = n->bonds[k];
+                if (bb == strong) continue;
+                q = eq_new(&s, OP_LIN, n->kind == BG_J0 ? EV(bb) : FV(bb), i);
+                eq_term(&s, q, common, 1.0);
+            }
+            break;
+        }
+        default:
+            break;
+        }
+        if (n->law) {
+            p->lawnode[il] = i;
+            p->lawin[il] = n->kind == BG_R ? FV(b) : -1;
+            p->lawsgn[il] = sg;
+            p->lawz[il] = iz;
+            p->lawroot[il] = ir;
+            p->lawkind[il] = n->kind == BG_R ? 0 : 1;
+            for (int k = 0; k < n->law->cls->nstates; k++) {
+                p->xnode[iz + k] = i;
+                const char *sn = n->law->state_names[k < 4 ? k : 3];
+                p->xname[iz + k] = sl_aprintf("z.%s.%s", n->name, sn ? sn : "z");
+                p->xunit[iz + k] = "";
+                p->dvar[iz + k] = -1;
+            }
+            iz += n->law->cls->nstates;
+            ir += n->law->cls->nroots;
+            il++;
+        }
+    }
+    /* junction sum equations (separate pass so eq pointers stay valid) */
+    for (int i = 0; i < g->nn; i++) {
+        node *n = &g->nodes[i];
+        if (n->kind != BG_J0 && n->kind != BG_J1) continue;
+        int strong = -1;
+        for (int k = 0; k < n->nb; k++) {
+            int bb = n->bonds[k];
+            int is = n->kind == BG_J0 ? p->erecv[bb] == i : p->erecv[bb] != i;
+            if (is) strong = bb;
+        }
+        int ss = sgn_at(g, strong, i);
+        eq *q = eq_new(&s, OP_LIN, n->kind == BG_J0 ? FV(strong) : EV(strong), i);
+        for (int k = 0; k < n->nb; k++) {
+            int bb = n->bonds[k];
+            if (bb == strong) continue;
+            eq_term(&s, q, n->kind == BG_J0 ? FV(bb) : EV(bb), -(double)ss * sgn_at(g, bb, i));
+        }
+    }
+    if (order_eqs(p, &s, e) != 0) goto fail3;
+    free(s.q);
+    free(s.tsrc);
+    free(s.tc);
+    s.q = NULL;
+    s.tsrc = NULL;
+    s.tc = NULL;
+
+    /* mass matrix: M = diag(I) - H diag(I_d) G, probing the linear network */
+    p->mass = sl_calloc((size_t)(nI * nI) + 1, sizeof(double));
+    for (int k = 0; k < nI; k++) p->mass[k * nI + k] = g->nodes[p->inode[k]].value;
+    if (nD > 0) {
+        p->G = sl_calloc((size_t)(nD * nI) + 1, sizeof(double));
+        double *H = sl_calloc((size_t)(nI * nD) + 1, sizeof(double));
+        double *pf = sl_calloc((size_t)nI + 1, sizeof(double));
+        double *pd = sl_calloc((size_t)nD + 1, sizeof(double));
+        unsigned char *taint = sl_calloc((size_t)(2 * g->nbd + 2), 1);
+        for (int k = 0; k < nI; k++) {
+            memset(pf, 0, sizeof(double) * (size_t)nI);
+            pf[k] = 1;
+            run_ops(p, 0, NULL, NULL, pf, pd, taint);
+            for (int d = 0; d < nD; d++) p->G[d * nI + k] = p->dsgn[d] * p->v[FV(p->dbond[d])];
+        }
+        for (int d = 0; d < nD; d++) {
+            if (taint[FV(p->dbond[d])]) {
+                sl_seterr(e, SL_EXIT_INPUT,
+                          "%s at junction %s is in derivative causality but its speed is not "
+                          "fixed by other inertias through junctions and constant TFs alone "
+                          "(a flow source, a resistor or a modulated TF is on the path); add "
+                          "a compliance",
+                          g->nodes[p->dnode[d]].name, bond_junction_name(g, p->dbond[d]));
+                free(H); free(pf); free(pd); free(taint);
+                goto fail3;
+            }
+        }
+        memset(pf, 0, sizeof(double) * (size_t)nI);
+        for (int d = 0; d < nD; d++) {
+            memset(pd, 0, sizeof(double) * (size_t)nD);
+            pd[d] = 1;
+            run_ops(p, 0, NULL, NULL, pf, pd, taint);
+            for (int k = 0; k < nI; k++) H[k * nD + d] = p->isgn[k] * p->v[EV(p->ibond[k])];
+        }
+        for (int k = 0; k < nI; k++)
+            for (int j = 0; j < nI; j++) {
+                double acc = 0;
+                for (int d = 0; d < nD; d++)
+                    acc += H[k * nD + d] * g->nodes[p->dnode[d]].value * p->G[d * nI + j];
+                p->mass[k * nI + j] -= acc;
+            }
+        free(H); free(pf); free(pd); free(taint);
+        p->minv = sl_malloc(sizeof(double) * (size_t)(nI * nI) + 1);
+        if (mat_inverse(nI, p->mass, p->minv) != 0) {
+            sl_seterr(e, SL_EXIT_INPUT, "singular mass matrix after eliminating %s",
+                      g->nodes[p->dnode[0]].name);
+            goto fail3;
+        }
+        memset(p->v, 0, sizeof(double) * (size_t)(2 * g->nbd));
+    }
+    p->invI = sl_calloc((size_t)nI + 1, sizeof(double));
+    for (int k = 0; k < nI; k++) p->invI[k] = 1.0 / p->mass[k * nI + k];
+    p->lawval = sl_calloc((size_t)nlaw + 1, sizeof(double));
+    p->xd = sl_calloc((size_t)p->nx + 1, sizeof(double));
+    p->fdot = sl_calloc((size_t)nI + 1, sizeof(double));
+    /* initial momenta from initial speeds */
+    for (int k = 0; k < nI; k++) {
+        double acc = 0;
+        for (int j = 0; j < nI; j++) acc += p->mass[k * nI + j] * g->nodes[p->inode[j]].x0;
+        p->x0[k] = acc;
+    }
+    for (int l = 0; l < nlaw; l++) {
+        bg_law *L = g->nodes[p->lawnode[l]].law;
+        if (L->cls->init) L->cls->init(L, p->x0 + p->lawz[l]);
+    }
+    return p;
+
+fail3:
+    free(s.q);
+    free(s.tsrc);
+    free(s.tc);
+fail2:
+fail:
+    free(cs.work);
+    bg_prog_free(&p);
+    return NULL;
+}
+
+/* ------------------------------------------------------------------------
+** Evaluation.
+*/
+
+static void run_ops(bg_prog *p, double t, const double *x, double *xdot, const double *pifl,
+                    const double *pd, unsigned char *taint)
+{
+    double *v = p->v;
+    const bg_graph *g = p->g;
+    const op *ops = p->ops;
+    int nops = p->nops;
+    if (pifl) {
+        for (int i = 0; i < nops; i++) {
+            const op *o = &ops[i];
+            double val = 0;
+            unsigned char tn = 0;
+            switch (o->type) {
+            case OP_LIN:
+                for (int k = 0; k < o->n; k++) {
+                    val += p->lc[o->off + k] * v[p->lsrc[o->off + k]];
+                    tn |= taint[p->lsrc[o->off + k]];
+                }
+                break;
+            case OP_IFLOW: val = o->sgn * pifl[o->a]; break;
+            case OP_DSLOT: val = o->sgn * pd[o->a]; break;
+            default: tn = 1; break;
+            }
+            v[o->dst] = val;
+            taint[o->dst] = tn;
+        }
+        return;
+    }
+    for (int i = 0; i < nops; i++) {
+        const op *o = &ops[i];
+        double val;
+        switch (o->type) {
+        case OP_LIN: {
+            const int *src = p->lsrc + o->off;
+            const double *c = p->lc + o->off;
+            val = 0;
+            for (int k = 0; k < o->n; k++) val += c[k] * v[src[k]];
+            break;
+        }
+        case OP_IFLOW: val = o->sgn * p->ifl[o->a]; break;
+        case OP_CEFF: val = o->sgn * o->c * x[o->a]; break;
+        case OP_SRC: {
+            const node *n = &g->nodes[o->node];
+            val = n->has_sig ? n->sig.fn(n->sig.ctx, t, x) : o->c;
+            break;
+        }
+        case OP_RLIN_E: val = o->c * v[o->a]; break;
+        case OP_RLIN_F: val = v[o->a] / o->c; break;
+        case OP_RLAW:
+        case OP_CLAW: {
+            const bg_law *L = g->nodes[o->node].law;
+            double in = o->type == OP_RLAW ? o->sgn * v[o->a] : x[o->a];
+            int zi = p->lawz[o->li];
+            double *zd = xdot ? xdot + zi : p->zscratch;
+            p->lawval[o->li] = in;
+            val = o->sgn * L->cls->eval(L, t, in, x + zi, zd);
+            break;
+        }
+        case OP_TFMOD: {
+            const node *n = &g->nodes[o->node];
+            double m = n->sig.fn(n->sig.ctx, t, x);
+            val = (o->pw > 0 ? m : 1.0 / m) * v[o->a];
+            break;
+        }
+        case OP_DSLOT: val = o->sgn * p->dval[o->a]; break;
+        default: val = 0; break;
+        }
+        v[o->dst] = val;
+    }
+}
+
+void bg_rhs(bg_prog *p, double t, const double *x, double *xdot)
+{
+    int nI = p->nI;
+    if (p->minv) {
+        for (int k = 0; k < nI; k++) {
+            const double *row = p->minv + k * nI;
+            double acc = 0;
+            for (int j = 0; j < nI; j++) acc += row[j] * x[j];
+            p->ifl[k] = acc;
+        }
+        for (int d = 0; d < p->nD; d++) p->dval[d] = 0;
+    } else {
+        for (int k = 0; k < nI; k++) p->ifl[k] = x[k] * p->invI[k];
+    }
+    run_ops(p, t, x, xdot, NULL, NULL, NULL);
+    int ns = p->nI + p->nC;
+    for (int i = 0; i < ns; i++) xdot[i] = p->dsg[i] * p->v[p->dvar[i]];
+}
+
+void bg_eval_all(bg_prog *p, double t, const double *x)
+{
+    bg_rhs(p, t, x, p->xd);
+    if (p->nD > 0) {
+        int nI = p->nI;
+        for (int k = 0; k < nI; k++) {
+            double acc = 0;
+            for (int j = 0; j < nI; j++) acc += p->minv[k * nI + j] * p->xd[j];
+            p->fdot[k] = acc;
+        }
+        for (int d = 0; d < p->nD; d++) {
+            double acc = 0;
+            for (int j = 0; j < nI; j++) acc += p->G[d * nI + j] * p->fdot[j];
+            p->dval[d] = p->g->nodes[p->dnode[d]].value * acc;
+        }
+        run_ops(p, t, x, p->xd, NULL, NULL, NULL);
+    }
+}
+
+int bg_nroots(const bg_prog *p) { return p->nroots; }
+
+void bg_roots(bg_prog *p, double t, const double *x, double *gout)
+{
+    bg_rhs(p, t, x, p->xd);
+    for (int l = 0; l < p->nlaw; l++) {
+        const bg_law *L = p->g->nodes[p->lawnode[l]].law;
+        if (L->cls->nroots && L->cls->roots)
+            L->cls->roots(L, t, p->lawval[l], x + p->lawz[l], gout + p->lawroot[l]);
+    }
+}
+
+int bg_events(bg_prog *p, double t, const double *x)
+{
+    bg_rhs(p, t, x, p->xd);
+    int changed = 0;
+    for (int l = 0; l < p->nlaw; l++) {
+        bg_law *L = p->g->nodes[p->lawnode[l]].law;
+        if (L->cls->event) changed += L->cls->event(L, t, p->lawval[l], x + p->lawz[l]);
+    }
+    return changed;
+}
+
+int bg_nstates(const bg_prog *p) { return p->nx; }
+const char *bg_state_name(const bg_prog *p, int i) { return p->xname[i]; }
+const char *bg_state_unit(const bg_prog *p, int i) { return p->xunit[i]; }
+int bg_state_node(const bg_prog *p, int i) { return p->xnode[i]; }
+int bg_n_inertia(const bg_prog *p) { return p->nI; }
+int bg_eliminated(const bg_prog *p) { return p->nD; }
+int bg_bond_effort_receiver(const bg_prog *p, int b) { return p->erecv[b]; }
+
+void bg_initial_state(const bg_prog *p, double *x0)
+{
+    memcpy(x0, p->x0, sizeof(double) * (size_t)p->nx);
+}
+
+const double *bg_last_xdot(const bg_prog *p) { return p->xd; }
+double bg_effort(const bg_prog *p, int b) { return p->v[EV(b)]; }
+double bg_flow(const bg_prog *p, int b) { return p->v[FV(b)]; }
+
+double bg_node_flow(const bg_prog *p, int id)
+{
+    const node *n = &p->g->nodes[id];
+    if (!n->nb) return 0;
+    int b = n->bonds[0];
+    return sgn_at(p->g, b, id) * p->v[FV(b)];
+}
+
+double bg_node_effort(const bg_prog *p, int id)
+{
+    const node *n = &p->g->nodes[id];
+    if (!n->nb) return 0;
+    int b = n->bonds[0];
+    return sgn_at(p->g, b, id) * p->v[EV(b)];
+}
+
+double bg_node_power(const bg_prog *p, int id)
+{
+    const node *n = &p->g->nodes[id];
+    if (!n->nb) return 0;
+    int b = n->bonds[0];
+    return sgn_at(p->g, b, id) * p->v[EV(b)] * p->v[FV(b)];
+}
+
+double bg_stored_energy(bg_prog *p, const double *x)
+{
+    const bg_graph *g = p->g;
+    double E = 0;
+    int nI = p->nI;
+    for (int k = 0; k < nI; k++) {
+        double f;
+        if (p->minv) {
+            f = 0;
+            for (int j = 0; j < nI; j++) f += p->minv[k * nI + j] * x[j];
+        } else {
+            f = x[k] * p->invI[k];
+        }
+        E += 0.5 * f * x[k];
+    }
+    for (int c = 0; c < p->nC; c++) {
+        int xi = nI + c;
+        const node *n = &g->nodes[p->xnode[xi]];
+        if (n->law) {
+            if (n->law->cls->stored) E += n->law->cls->stored(n->law, x[xi], NULL);
+        } else {
+            E += 0.5 * n->value * x[xi] * x[xi];
+        }
+    }
+    return E;
+}
+
+void bg_describe(const bg_prog *p, sl_buf *out)
+{
+    const bg_graph *g = p->g;
+    sl_buf_printf(out, "causality: %d bonds, %d states (%d momenta, %d displacements, %d law "
+                  "states), %d eliminated inertia(s)\n",
+                  g->nbd, p->nx, p->nI, p->nC, p->nZ, p->nD);
+    for (int i = 0; i < g->nn; i++) {
+        const node *n = &g->nodes[i];
+        if (n->kind != BG_I && n->kind != BG_C && n->kind != BG_R) continue;
+        int b = n->bonds[0];
+        const char *j = bond_junction_name(g, b);
+        if (n->kind == BG_I) {
+            if (p->erecv[b] == i) {
+                sl_buf_printf(out, "  I  %-14s integral causality at %s\n", n->name, j);
+            } else {
+                int d = 0;
+                while (d < p->nD && p->dnode[d] != i) d++;
+                sl_buf_printf(out, "  I  %-14s DERIVATIVE causality at %s: eliminated, folded "
+                              "into",
+                              n->name, j);
+                for (int k = 0; k < p->nI; k++) {
+                    double gk = p->G[d * p->nI + k];
+                    if (fabs(gk) > 1e-12)
+                        sl_buf_printf(out, " %s (x%.6g^2 = %.6g kg*m^2)",
+                                      g->nodes[p->inode[k]].name, gk, n->value * gk * gk);
+                }
+                sl_buf_puts(out, "\n");
+            }
+        } else if (n->kind == BG_C) {
+            sl_buf_printf(out, "  C  %-14s integral causality at %s%s\n", n->name, j,
+                          n->law ? " (law)" : "");
+        } else {
+            sl_buf_printf(out, "  R  %-14s %s causality at %s%s%s\n", n->name,
+                          p->erecv[b] != i ? "resistance (flow in, effort out)"
+                                           : "conductance (effort in, flow out)",
+                          j, n->law ? ", law " : "", n->law ? n->law->cls->name : "");
+        }
+    }
+}
+
+void bg_state_atol(const bg_prog *p, double atol_flow, double atol_effort, double *atol)
+{
+    const bg_graph *g = p->g;
+    for (int k = 0; k < p->nI; k++) atol[k] = atol_flow * p->mass[k * p->nI + k];
+    for (int c = 0; c < p->nC; c++) {
+        const node *n = &g->nodes[p->xnode[p->nI + c]];
+        atol[p->nI + c] = atol_effort / (n->law ? (n->law->p[0] > 0 ? n->law->p[0] : 1) : n->value);
+    }
+    for (int l = 0; l < p->nlaw; l++) {
+        const bg_law *L = g->nodes[p->lawnode[l]].law;
+        for (int k = 0; k < L->cls->nstates; k++) {
+            double zs = L->zscale[k < 4 ? k : 3];
+            atol[p->lawz[l] + k] = atol_effort * (zs > 0 ? zs : 1e-3);
+        }
+    }
+}

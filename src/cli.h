@@ -1,0 +1,34 @@
+/*
+** cli.h -- parsed command-line arguments and the commands implemented
+** outside main.c: `model` in the core (src/model_cli.c), `report`, `plot`,
+** `animate` and `compare` in render/ (they draw).
+*/
+#ifndef SL_CLI_H
+#define SL_CLI_H
+
+typedef struct cli_args {
+    const char *cmd;
+    const char **pos;        /* positional arguments after the command */
+    int npos;
+    const char *out;         /* -o DIR */
+    const char **sets;       /* --set SECTION.KEY=VALUE */
+    int nsets;
+    const char **tols;       /* --tol SIGNAL=VALUE */
+    int ntols;
+    const char *format;      /* --format */
+    const char *baseline;    /* --baseline DIR */
+    int jobs, quiet, pdf, single_file, keys, no_anim;
+    char *cmdline;           /* the exact command line */
+} cli_args;
+
+/* Parses argv (argv[0] is the command); returns -1 on bad usage. */
+int cli_parse(int argc, char **argv, cli_args *a);
+
+/* Each returns a process exit code (SL_EXIT_*). */
+int cli_model(cli_args *a);
+int cli_report(cli_args *a);
+int cli_plot(cli_args *a);
+int cli_animate(cli_args *a);
+int cli_compare(cli_args *a);
+
+#endif

@@ -1,0 +1,561 @@
+/*
+** gearbox.c -- geometry checks, ISO 6336 mesh stiffness, derived parameters,
+** the clutch schedule and the bond graph of the double-planetary gearbox.
+**
+** Mesh deflection rates in the carrier frame (physics.md section 1.1):
+**   d1' = rb_s*ws + rb_p1*wp1 - (rb_s+rb_p1)*wc
+**   d2' = rb_p1*wp1 + rb_p2*wp2 - (rb_p1+rb_p2)*wc
+**   d3' = rb_p2*wp2 + (rb_r-rb_p2)*wc - rb_r*wr
+** Each is a 0-junction (common mesh force) fed through TFs from the member
+** 1-junctions, with the mesh spring and damper on a 1-junction of d'.
+*/
+#include "gearbox.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+const char *const GB_COLUMNS[GB_NCOLS] = {
+    "time_s", "input_rad_s", "sun_rad_s", "planet1_rad_s", "planet2_rad_s", "carrier_rad_s",
+    "ring_rad_s", "output_rad_s", "output_accel_rad_s2", "input_torque_Nm", "clutch_torque_Nm",
+    "owc_torque_Nm", "clutch_slip_rad_s", "clutch_capacity_Nm", "output_shaft_torque_Nm",
+    "mesh1_force_N", "mesh2_force_N", "mesh3_force_N", "clutch_mode", "owc_mode"};
+
+static double deg(double d) { return d * M_PI / 180.0; }
+static double inv(double a) { return tan(a) - a; }
+
+static double inv_inverse(double y)
+{
+    double a = cbrt(3 * y); /* good start for small angles */
+    for (int i = 0; i < 50; i++) {
+        double f = tan(a) - a - y, df = tan(a) * tan(a);
+        if (df < 1e-300) break;
+        double na = a - f / df;
+        if (fabs(na - a) < 1e-15) {
+            a = na;
+            break;
+        }
+        a = na;
+    }
+    return a;
+}
+
+double iso_cb(double hfp, double alpha_n_deg)
+{
+    return (1 + 0.5 * (1.2 - hfp)) * (1 - 0.02 * (20 - alpha_n_deg));
+}
+
+int iso_mesh_stiffness(int z1, int z2, double x1, double x2, double beta_deg, double mn,
+                       double alpha_n_deg, double aw_mm, double b_mm, double CM, double CR,
+                       double CB, iso_mesh *o, sl_err *e)
+{
+    static const double C[9] = {0.04723, 0.15551, 0.25791, -0.00635, -0.11654,
+                                -0.00193, -0.24188, 0.00529, 0.00182};
+    memset(o, 0, sizeof *o);
+    int internal = z2 < 0;
+    int Z2 = internal ? -z2 : z2;
+    double beta = deg(beta_deg), an = deg(alpha_n_deg);
+    double at = atan(tan(an) / cos(beta));
+    double bb = atan(tan(beta) * cos(at));
+    double k = cos(bb) * cos(bb) * cos(beta);
+    o->zn1 = z1 / k;
+    o->zn2 = internal ? 0 : Z2 / k;
+    double q = C[0] + C[1] / o->zn1 + C[3] * x1 + C[4] * x1 / o->zn1 + C[5] * x2 + C[7] * x1 * x1 +
+               C[8] * x2 * x2;
+    if (!internal) q += C[2] / o->zn2 + C[6] * x2 / o->zn2;
+    if (!(q > 0)) return sl_seterr(e, SL_EXIT_INPUT, "ISO 6336: q' = %g is not positive", q);
+    o->qp = q;
+    o->cth = 1 / q;
+    o->cp = o->cth * CM * CR * CB * cos(beta);
+    double mt = mn / cos(beta);
+    double d1 = z1 * mt, d2 = Z2 * mt;
+    double rb1 = d1 / 2 * cos(at), rb2 = d2 / 2 * cos(at);
+    double a, awt, ra1, ra2, eps;
+    ra1 = d1 / 2 + mn * (1 + x1);
+    if (!internal) {
+        a = (d1 + d2) / 2;
+        if (aw_mm > 0) {
+            double c = a * cos(at) / aw_mm;
+            if (c >= 1) return sl_seterr(e, SL_EXIT_INPUT, "ISO 6336: centre distance too small");
+            awt = acos(c);
+        } else {
+            awt = inv_inverse(inv(at) + 2 * tan(an) * (x1 + x2) / (z1 + Z2));
+            aw_mm = a * cos(at) / cos(awt);
+        }
+        ra2 = d2 / 2 + mn * (1 + x2);
+        eps = (sqrt(ra1 * ra1 - rb1 * rb1) + sqrt(ra2 * ra2 - rb2 * rb2) - aw_mm * sin(awt)) /
+              (M_PI * mt * cos(at));
+    } else {
+        if (Z2 <= z1) return sl_seterr(e, SL_EXIT_INPUT, "internal gear must have more teeth");
+        a = (d2 - d1) / 2;
+        if (aw_mm > 0) {
+            awt = acos(a * cos(at) / aw_mm);
+        } else {
+            awt = inv_inverse(inv(at) + 2 * tan(an) * (x2 - x1) / (Z2 - z1));
+            aw_mm = a * cos(at) / cos(awt);
+        }
+        ra2 = d2 / 2 - mn * (1 - x2);
+        if (ra2 <= rb2) return sl_seterr(e, SL_EXIT_INPUT, "ring tip circle inside its base circle");
+        double s2 = sqrt(ra2 * ra2 - rb2 * rb2);
+        o->clearance_mm = s2 - aw_mm * sin(awt);
+        eps = (sqrt(ra1 * ra1 - rb1 * rb1) - s2 + aw_mm * sin(awt)) / (M_PI * mt * cos(at));
+    }
+    o->aw_mm = aw_mm;
+    o->alpha_w = awt;
+    o->eps_alpha = eps;
+    o->cga = o->cp * (0.75 * eps + 0.25);
+    o->cgb = 0.85 * o->cga;
+    o->k_lin = o->cga * b_mm * 1e6;
+    return 0;
+}
+
+/* Solid disc (or annulus) inertia about its axis: rho*pi*b*(ro^4 - ri^4)/2. */
+static double disc_J(double rho, double b, double ro, double ri)
+{
+    return rho * M_PI * b * (pow(ro, 4) - pow(ri, 4)) / 2;
+}
+
+/* Load torque at the ring for speed w (N*m). */
+static double load_at(const gb_params *P, double w)
+{
+    return P->T_load + P->c1_load * w + P->c2_load * w * fabs(w);
+}
+
+int gb_derive(const gb_params *P, gb_derived *D, sl_err *e)
+{
+    memset(D, 0, sizeof *D);
+    if (P->zs < 6 || P->zp1 < 6 || P->zp2 < 6 || P->zr < 12)
+        return sl_seterr(e, SL_EXIT_INPUT, "gear: tooth numbers must be >= 6 (ring >= 12)");
+    if (P->nplanets < 1 || P->nplanets > 12)
+        return sl_seterr(e, SL_EXIT_INPUT, "gear.planets: must be 1..12 (got %d)", P->nplanets);
+    if (P->zr <= P->zs)
+        return sl_seterr(e, SL_EXIT_INPUT, "gear.z_ring: must exceed gear.z_sun (%d <= %d)",
+                         P->zr, P->zs);
+    if ((P->zr - P->zs) % P->nplanets != 0)
+        return sl_seterr(e, SL_EXIT_INPUT,
+                         "gear.planets: assembly condition fails: (z_ring - z_sun)/planets = "
+                         "%d/%d is not an integer",
+                         P->zr - P->zs, P->nplanets);
+    double m = P->module_mm, b = P->face_mm;
+    double CB = iso_cb(P->rack_hfp, P->alpha_deg);
+    /* the three meshes: smaller gear first (ISO index 1 = pinion) */
+    int za[3] = {P->zp1, P->zp2 < P->zp1 ? P->zp2 : P->zp1, P->zp2};
+    int zb[3] = {P->zs, P->zp2 < P->zp1 ? P->zp1 : P->zp2, -P->zr};
+    double xa[3] = {P->x_p1, P->zp2 < P->zp1 ? P->x_p2 : P->x_p1, P->x_p2};
+    double xb[3] = {P->x_s, P->zp2 < P->zp1 ? P->x_p1 : P->x_p2, P->x_r};
+    if (P->zs < P->zp1) {
+        za[0] = P->zs; zb[0] = P->zp1; xa[0] = P->x_s; xb[0] = P->x_p1;
+    }
+    static const char *mesh_key[3] = {"gear.z_p1", "gear.z_p2", "gear.z_ring"};
+    for (int i = 0; i < 3; i++) {
+        sl_err me = {0};
+        if (iso_mesh_stiffness(za[i], zb[i], xa[i], xb[i], 0, m, P->alpha_deg, 0, b, P->CM, P->CR,
+                               CB, &D->mesh[i], &me) != 0)
+            return sl_seterr(e, SL_EXIT_INPUT, "%s: mesh %d: %s", mesh_key[i], i + 1, me.msg);
+        if (D->mesh[i].eps_alpha < 1.0)
+            return sl_seterr(e, SL_EXIT_INPUT, "%s: mesh %d contact ratio %.3f < 1", mesh_key[i],
+                             i + 1, D->mesh[i].eps_alpha);
+    }
+    if (D->mesh[2].clearance_mm <= 0)
+        return sl_seterr(e, SL_EXIT_INPUT,
+                         "gear.x_p2: internal mesh P2-ring interferes (ring-tip contact %.3f mm "
+                         "inside the tangency point T1); raise the P2 profile shift",
+                         -D->mesh[2].clearance_mm);
+    double ca = cos(deg(P->alpha_deg));
+    D->rb_s = 0.5e-3 * m * P->zs * ca;
+    D->rb_p1 = 0.5e-3 * m * P->zp1 * ca;
+    D->rb_p2 = 0.5e-3 * m * P->zp2 * ca;
+    D->rb_r = 0.5e-3 * m * P->zr * ca;
+    D->a1 = 1e-3 * D->mesh[0].aw_mm;
+    D->a2 = 1e-3 * D->mesh[1].aw_mm;
+    D->a3 = 1e-3 * D->mesh[2].aw_mm;
+    if (!(fabs(D->a3 - D->a1) < D->a2 && D->a2 < D->a3 + D->a1))
+        return sl_seterr(e, SL_EXIT_INPUT,
+                         "gear.z_p2: centre distances a1 = %.2f, a2 = %.2f, a3 = %.2f mm do not "
+                         "form a triangle",
+                         1e3 * D->a1, 1e3 * D->a2, 1e3 * D->a3);
+    double cosang = (D->a1 * D->a1 + D->a3 * D->a3 - D->a2 * D->a2) / (2 * D->a1 * D->a3);
+    D->triangle_deg = acos(cosang) * 180 / M_PI;
+    /* clearances (mm): P1 tips inside the ring's tip circle, P2 tips outside the sun's */
+    double ra_s = 0.5 * m * P->zs + m * (1 + P->x_s), ra_p1 = 0.5 * m * P->zp1 + m * (1 + P->x_p1);
+    double ra_p2 = 0.5 * m * P->zp2 + m * (1 + P->x_p2), ra_r = 0.5 * m * P->zr - m * (1 - P->x_r);
+    if (1e3 * D->a1 + ra_p1 >= ra_r)
+        return sl_seterr(e, SL_EXIT_INPUT, "gear.z_p1: P1 tips (%.2f mm) hit the ring tips "
+                         "(%.2f mm)", 1e3 * D->a1 + ra_p1, ra_r);
+    if (1e3 * D->a3 - ra_p2 <= ra_s)
+        return sl_seterr(e, SL_EXIT_INPUT, "gear.z_p2: P2 tips (%.2f mm) hit the sun tips "
+                         "(%.2f mm)", 1e3 * D->a3 - ra_p2, ra_s);
+    {
+        double th = acos(cosang), step = 2 * M_PI / P->nplanets;
+        double x2 = D->a3 * cos(th), y2 = D->a3 * sin(th);
+        double x1 = D->a1 * cos(step), y1 = D->a1 * sin(step);
+        double dist = 1e3 * hypot(x2 - x1, y2 - y1);
+        if (P->nplanets > 1 && dist <= ra_p1 + ra_p2)
+            return sl_seterr(e, SL_EXIT_INPUT,
+                             "gear.planets: %d planet pairs do not fit (P2 of one pair and P1 "
+                             "of the next are %.1f mm apart, tips need %.1f mm)",
+                             P->nplanets, dist, ra_p1 + ra_p2);
+    }
+    /* inertias */
+    double rho = P->rho, bm = 1e-3 * b, N = P->nplanets, si = P->s_inertia;
+    double rs = 0.5e-3 * m * P->zs, rp1 = 0.5e-3 * m * P->zp1, rp2 = 0.5e-3 * m * P->zp2;
+    double rr = 0.5e-3 * m * P->zr;
+    double rbs = 0.5e-3 * P->bore_s_mm, rbp = 0.5e-3 * P->bore_p_mm;
+    D->m_p1 = rho * M_PI * bm * (rp1 * rp1 - rbp * rbp);
+    D->m_p2 = rho * M_PI * bm * (rp2 * rp2 - rbp * rbp);
+    double Js = P->J_sun > 0 ? P->J_sun : disc_J(rho, bm, rs, rbs);
+    double Jp1 = P->J_p1 > 0 ? P->J_p1 : disc_J(rho, bm, rp1, rbp);
+    double Jp2 = P->J_p2 > 0 ? P->J_p2 : disc_J(rho, bm, rp2, rbp);
+    double Jr = P->J_ring > 0 ? P->J_ring : disc_J(rho, bm, rr + 1e-3 * P->rim_mm, rr);
+    double Jc = P->J_carrier > 0 ? P->J_carrier
+                                 : P->J_carrier_body + N * (D->m_p1 * D->a1 * D->a1 +
+                                                            D->m_p2 * D->a3 * D->a3);
+    D->J_s = si * Js;
+    D->J_p1 = si * N * Jp1;
+    D->J_p2 = si * N * Jp2;
+    D->J_r = si * Jr;
+    D->J_c = si * Jc;
+    D->J_o = si * P->J_out;
+    D->J_m = si * P->J_motor;
+    /* meshes: lumped stiffness and damping (damping from the unscaled values) */
+    double rbA[3] = {D->rb_s, D->rb_p1, D->rb_p2}, rbB[3] = {D->rb_p1, D->rb_p2, D->rb_r};
+    double JA[3] = {Js, N * Jp1, N * Jp2}, JB[3] = {N * Jp1, N * Jp2, Jr};
+    for (int i = 0; i < 3; i++) {
+        double k = N * D->mesh[i].k_lin;
+        double me = 1 / (rbA[i] * rbA[i] / JA[i] + rbB[i] * rbB[i] / JB[i]);
+        D->k_mesh[i] = P->s_stiff * k;
+        D->c_mesh[i] = P->s_damp * 2 * P->mesh_zeta * sqrt(k * me);
+        D->k_tors_sun[i] = D->mesh[i].k_lin * rbA[i] * rbA[i];
+    }
+    double G = 1e9 * P->G_GPa;
+    D->k_in_shaft = G * M_PI * pow(1e-3 * P->in_d_mm, 4) / 32 / (1e-3 * P->in_L_mm);
+    D->k_out_shaft = G * M_PI * pow(1e-3 * P->out_d_mm, 4) / 32 / (1e-3 * P->out_L_mm);
+    double kin = D->k_in_shaft;
+    double kout = 1 / (1 / D->k_out_shaft + 1 / P->k_driveline);
+    D->k_in = P->s_stiff * kin;
+    D->k_out = P->s_stiff * kout;
+    D->c_in = P->s_damp * 2 * P->in_zeta * sqrt(kin * Js);
+    D->c_out = P->s_damp * 2 * P->out_zeta * sqrt(kout * P->J_out);
+    D->shuffle_hz = sqrt(D->k_out / D->J_o) / (2 * M_PI);
+    /* clutch schedule: the capacity ramps to T_hold over ramp_fraction*D and
+    ** holds; T_hold is solved from the rigid-body inertia phase so that the
+    ** ring reaches the input speed at t_shift + d_shift. */
+    double kap = (double)P->zr / (P->zr - P->zs);
+    D->kappa = kap;
+    double Jeff = D->J_r + D->J_o + kap * kap * D->J_c +
+                  D->J_p1 * pow(kap * (1 + (double)P->zs / P->zp1), 2) +
+                  D->J_p2 * pow(kap * (1 - (double)P->zs / P->zp2), 2);
+    D->J_eff_ring = Jeff;
+    double wr0 = P->w_in * P->zs / P->zr, dw = P->w_in - wr0;
+    /* resisting torque on the ring coordinate at the mid-shift ring speed:
+    ** the load plus the drag of ring, output and carrier (generalised force
+    ** of the carrier's drag is kappa times its torque) */
+    double wrm = 0.5 * (wr0 + P->w_in), wcm = kap * wrm - (kap - 1) * P->w_in;
+    double cbs = P->s_damp * P->c_bearing;
+    double TL = 0.5 * (load_at(P, wr0) + load_at(P, P->w_in)) + cbs * (2 * wrm + kap * wcm);
+    double Dd = P->d_shift, tr = P->ramp_fraction * Dd;
+    double lo = TL * (1 + 1e-9) + 1e-9, hi = TL + 1e8;
+    for (int it = 0; it < 200; it++) {
+        double a = 0.5 * (lo + hi);
+        double f = tr / (2 * a) * (a - TL) * (a - TL) + (a - TL) * (Dd - tr) - Jeff * dw;
+        if (f > 0) hi = a; else lo = a;
+    }
+    D->T_hold = 0.5 * (lo + hi) / (kap - 1);
+    D->t_lock_design = P->t_shift + P->d_shift;
+    if (D->T_hold > P->cap_max)
+        return sl_seterr(e, SL_EXIT_INPUT,
+                         "shift.duration: %.3g s needs a clutch capacity of %.0f N*m, above "
+                         "clutch.max_capacity_Nm = %.0f",
+                         P->d_shift, D->T_hold, P->cap_max);
+    return 0;
+}
+
+/* ---- graph construction ------------------------------------------------ */
+
+typedef struct gbb {
+    bg_graph *g;
+    sl_err *e;
+    int fail;
+} gbb;
+
+static int N(gbb *B, int kind, const char *name, double v)
+{
+    if (B->fail) return -1;
+    int id = bg_add(B->g, kind, name, v, B->e);
+    if (id < 0) B->fail = 1;
+    return id;
+}
+
+static void L(gbb *B, int a, int b)
+{
+    if (B->fail) return;
+    if (bg_bond(B->g, a, b, B->e) < 0) B->fail = 1;
+}
+
+/* Spring (k, optional) and damper (c, optional) between 1-junctions ja -> jb
+** (relative speed wa - wb). Returns the C node id (or -1) and the R id. */
+static void spring_damper(gbb *B, const char *name, int ja, int jb, double k, double c, int *cid,
+                          int *rid)
+{
+    char buf[64];
+    snprintf(buf, sizeof buf, "0_%s", name);
+    int z = N(B, BG_J0, buf, 0);
+    L(B, ja, z);
+    L(B, z, jb);
+    snprintf(buf, sizeof buf, "1_%s", name);
+    int r = N(B, BG_J1, buf, 0);
+    L(B, z, r);
+    *cid = -1;
+    *rid = -1;
+    if (k > 0) {
+        snprintf(buf, sizeof buf, "K_%s", name);
+        *cid = N(B, BG_C, buf, k);
+        L(B, r, *cid);
+    }
+    snprintf(buf, sizeof buf, "R_%s", name);
+    *rid = N(B, BG_R, buf, c);
+    L(B, r, *rid);
+}
+
+/* Mesh i: 0-junction fed by +c*w terms (TF c: j -> 0) and drained by -c*w
+** terms (TF 1/c: 0 -> j), with the spring-damper on the deflection rate. */
+static void mesh(gbb *B, gb_model *M, int i, const int *jp, const double *cp, int np,
+                 const int *jn, const double *cn, int nn)
+{
+    char buf[64];
+    snprintf(buf, sizeof buf, "0_m%d", i + 1);
+    int z = N(B, BG_J0, buf, 0);
+    for (int k = 0; k < np; k++) {
+        snprintf(buf, sizeof buf, "TF_m%d_%d", i + 1, k);
+        int tf = N(B, BG_TF, buf, cp[k]);
+        L(B, jp[k], tf);
+        L(B, tf, z);
+    }
+    for (int k = 0; k < nn; k++) {
+        snprintf(buf, sizeof buf, "TF_m%d_n%d", i + 1, k);
+        int tf = N(B, BG_TF, buf, 1.0 / cn[k]);
+        L(B, z, tf);
+        L(B, tf, jn[k]);
+    }
+    snprintf(buf, sizeof buf, "1_m%d", i + 1);
+    int r = N(B, BG_J1, buf, 0);
+    L(B, z, r);
+    snprintf(buf, sizeof buf, "K_m%d", i + 1);
+    M->n_m[i] = N(B, BG_C, buf, M->D.k_mesh[i]);
+    L(B, r, M->n_m[i]);
+    snprintf(buf, sizeof buf, "R_m%d", i + 1);
+    int rd = N(B, BG_R, buf, M->D.c_mesh[i]);
+    M->n_rm[i] = rd;
+    L(B, r, rd);
+    if (!B->fail) M->n_Rs[M->nR++] = rd;
+}
+
+static int member(gbb *B, const char *jname, const char *iname, double J, const char *rname,
+                  double c, gb_model *M)
+{
+    int j = N(B, BG_J1, jname, 0);
+    int i = N(B, BG_I, iname, J);
+    L(B, j, i);
+    if (rname && c > 0) {
+        int r = N(B, BG_R, rname, c);
+        L(B, j, r);
+        if (!B->fail) M->n_Rs[M->nR++] = r;
+    }
+    return j;
+}
+
+int gb_build(const gb_params *P, gb_model *M, sl_err *e)
+{
+    M->P = *P;
+    if (gb_derive(P, &M->D, e) != 0) return -1;
+    const gb_derived *D = &M->D;
+    M->g = bg_new();
+    gbb B = {M->g, e, 0};
+    double cb = P->c_bearing * P->s_damp, cpl = P->c_planet * P->s_damp;
+    double tl = P->t_launch;
+
+    /* signals */
+    memset(&M->s_in, 0, sizeof M->s_in);
+    sig_table_add(&M->s_in, 0, 0);
+    sig_table_add(&M->s_in, tl, P->w_in);
+    memset(&M->s_load, 0, sizeof M->s_load);
+    sig_table_add(&M->s_load, 0, 0);
+    sig_table_add(&M->s_load, tl, 1);
+    double ts = P->t_shift, dd = P->d_shift;
+    double t_hold_end = ts + dd * (1 + P->hold_margin);
+    memset(&M->s_cap, 0, sizeof M->s_cap);
+    sig_table_add(&M->s_cap, 0, 0);
+    sig_table_add(&M->s_cap, ts, 0);
+    sig_table_add(&M->s_cap, ts + P->ramp_fraction * dd, D->T_hold);
+    sig_table_add(&M->s_cap, t_hold_end, D->T_hold);
+    sig_table_add(&M->s_cap, t_hold_end + 0.2, P->cap_max);
+
+    int j_sun = member(&B, "1_sun", "J_sun", D->J_s, "R_sun", cb, M);
+    int j_p1 = member(&B, "1_p1", "J_p1", D->J_p1, NULL, 0, M);
+    int j_p2 = member(&B, "1_p2", "J_p2", D->J_p2, NULL, 0, M);
+    int j_c = member(&B, "1_carrier", "J_carrier", D->J_c, "R_carrier", cb, M);
+    int j_r = member(&B, "1_ring", "J_ring", D->J_r, "R_ring", cb, M);
+    int j_o = member(&B, "1_out", "J_out", D->J_o, "R_out", cb, M);
+    M->n_sun = bg_find(M->g, "J_sun");
+    M->n_p1 = bg_find(M->g, "J_p1");
+    M->n_p2 = bg_find(M->g, "J_p2");
+    M->n_car = bg_find(M->g, "J_carrier");
+    M->n_ring = bg_find(M->g, "J_ring");
+    M->n_out = bg_find(M->g, "J_out");
+
+    /* input */
+    int j_in, cid, rid;
+    if (P->scheme == 'B') {
+        j_in = member(&B, "1_motor", "J_motor", D->J_m, NULL, 0, M);
+        double wr0 = P->w_in * P->zs / P->zr;
+        double Tlow = load_at(P, wr0) * P->zs / P->zr, Thigh = load_at(P, P->w_in);
+        memset(&M->s_tff, 0, sizeof M->s_tff);
+        sig_table_add(&M->s_tff, 0, 0);
+        sig_table_add(&M->s_tff, tl, Tlow);
+        sig_table_add(&M->s_tff, ts - P->b_pre, Tlow);
+        sig_table_add(&M->s_tff, ts, Tlow * (1 - P->b_cut));
+        sig_table_add(&M->s_tff, ts + dd, Thigh);
+        law_motor(&M->motor, P->motor_kp * P->s_damp, P->motor_ki * P->s_damp, P->motor_tmax,
+                  &M->s_tff, &M->s_in);
+        M->n_src = N(&B, BG_R, "MOTOR", 0);
+        L(&B, j_in, M->n_src);
+        if (!B.fail) bg_set_law(M->g, M->n_src, &M->motor, e);
+        M->n_motor_j = j_in;
+    } else {
+        M->n_src = N(&B, BG_SF, "Sf_in", 0);
+        j_in = N(&B, BG_J1, "1_input", 0);
+        L(&B, M->n_src, j_in);
+        if (!B.fail) bg_set_signal(M->g, M->n_src, sig_bind(&M->s_in), e);
+        M->n_motor_j = -1;
+    }
+    spring_damper(&B, "shaft_in", j_in, j_sun, D->k_in, D->c_in, &cid, &rid);
+    M->n_kin = cid;
+    if (rid >= 0 && !B.fail) M->n_Rs[M->nR++] = rid;
+
+    /* meshes */
+    {
+        int jp[2] = {j_sun, j_p1}, jn[1] = {j_c};
+        double cp[2] = {D->rb_s, D->rb_p1}, cn[1] = {D->rb_s + D->rb_p1};
+        mesh(&B, M, 0, jp, cp, 2, jn, cn, 1);
+    }
+    {
+        int jp[2] = {j_p1, j_p2}, jn[1] = {j_c};
+        double cp[2] = {D->rb_p1, D->rb_p2}, cn[1] = {D->rb_p1 + D->rb_p2};
+        mesh(&B, M, 1, jp, cp, 2, jn, cn, 1);
+    }
+    {
+        int jp[2] = {j_p2, j_c}, jn[1] = {j_r};
+        double cp[2] = {D->rb_p2, D->rb_r - D->rb_p2}, cn[1] = {D->rb_r};
+        mesh(&B, M, 2, jp, cp, 2, jn, cn, 1);
+    }
+    /* planet bearings (relative to the carrier) */
+    if (cpl > 0) {
+        int z1 = N(&B, BG_J0, "0_pb1", 0), r1 = N(&B, BG_R, "R_pb1", cpl);
+        L(&B, j_p1, z1);
+        L(&B, z1, j_c);
+        L(&B, z1, r1);
+        int z2 = N(&B, BG_J0, "0_pb2", 0), r2 = N(&B, BG_R, "R_pb2", cpl);
+        L(&B, j_p2, z2);
+        L(&B, z2, j_c);
+        L(&B, z2, r2);
+        if (!B.fail) {
+            M->n_Rs[M->nR++] = r1;
+            M->n_Rs[M->nR++] = r2;
+        }
+    }
+    /* clutch ring -> carrier: flow into the clutch = w_r - w_c */
+    law_clutch(&M->clutch, P->kf, P->peak, P->tau, &M->s_cap);
+    {
+        int z = N(&B, BG_J0, "0_clutch", 0);
+        M->n_clutch = N(&B, BG_R, "CL", 0);
+        L(&B, j_r, z);
+        L(&B, z, j_c);
+        L(&B, z, M->n_clutch);
+        if (!B.fail) bg_set_law(M->g, M->n_clutch, &M->clutch, e);
+    }
+    /* one-way clutch carrier -> housing */
+    law_owc(&M->owc, P->ko * P->s_stiff, P->co * P->s_damp);
+    M->n_owc = N(&B, BG_R, "OWC", 0);
+    L(&B, j_c, M->n_owc);
+    if (!B.fail) bg_set_law(M->g, M->n_owc, &M->owc, e);
+    /* output shaft + driveline, load */
+    spring_damper(&B, "drive", j_r, j_o, D->k_out, D->c_out, &cid, &rid);
+    M->n_kout = cid;
+    M->n_rout = rid;
+    if (rid >= 0 && !B.fail) M->n_Rs[M->nR++] = rid;
+    law_load(&M->load, P->T_load, P->c1_load, P->c2_load, &M->s_load);
+    M->n_load = N(&B, BG_R, "LOAD", 0);
+    L(&B, j_o, M->n_load);
+    if (!B.fail) bg_set_law(M->g, M->n_load, &M->load, e);
+    if (B.fail) {
+        bg_free(&M->g);
+        return -1;
+    }
+    M->prog = bg_compile(M->g, e);
+    if (!M->prog) {
+        bg_free(&M->g);
+        return -1;
+    }
+    M->x_out = -1;
+    for (int i = 0; i < bg_nstates(M->prog); i++)
+        if (bg_state_node(M->prog, i) == M->n_out && bg_state_name(M->prog, i)[0] == 'p')
+            M->x_out = i;
+    /* breakpoints */
+    double tend = 1e300;
+    M->nbreaks = 0;
+    M->nbreaks += sig_breaks(&M->s_in, 0, tend, M->breaks + M->nbreaks, 64 - M->nbreaks);
+    M->nbreaks += sig_breaks(&M->s_cap, 0, tend, M->breaks + M->nbreaks, 64 - M->nbreaks);
+    if (P->scheme == 'B')
+        M->nbreaks += sig_breaks(&M->s_tff, 0, tend, M->breaks + M->nbreaks, 64 - M->nbreaks);
+    /* sort and dedupe */
+    for (int i = 1; i < M->nbreaks; i++)
+        for (int j = i; j > 0 && M->breaks[j] < M->breaks[j - 1]; j--) {
+            double t = M->breaks[j];
+            M->breaks[j] = M->breaks[j - 1];
+            M->breaks[j - 1] = t;
+        }
+    int w = 0;
+    for (int i = 0; i < M->nbreaks; i++)
+        if (w == 0 || M->breaks[i] > M->breaks[w - 1] + 1e-12) M->breaks[w++] = M->breaks[i];
+    M->nbreaks = w;
+    return 0;
+}
+
+void gb_free(gb_model *M)
+{
+    bg_prog_free(&M->prog);
+    bg_free(&M->g);
+}
+
+void gb_sample(gb_model *M, double t, const double *x, double *row)
+{
+    bg_prog *p = M->prog;
+    bg_eval_all(p, t, x);
+    double wc = bg_node_flow(p, M->n_car);
+    row[GB_T] = t;
+    row[GB_SUN] = bg_node_flow(p, M->n_sun);
+    row[GB_P1] = bg_node_flow(p, M->n_p1) - wc;
+    row[GB_P2] = bg_node_flow(p, M->n_p2) - wc;
+    row[GB_CAR] = wc;
+    row[GB_RING] = bg_node_flow(p, M->n_ring);
+    row[GB_OUT] = bg_node_flow(p, M->n_out);
+    if (M->P.scheme == 'B') {
+        row[GB_IN] = bg_node_flow(p, M->n_src);
+        row[GB_T_IN] = -bg_node_effort(p, M->n_src);
+    } else {
+        row[GB_IN] = -bg_node_flow(p, M->n_src);
+        row[GB_T_IN] = -bg_node_effort(p, M->n_src);
+    }
+    row[GB_T_CL] = bg_node_effort(p, M->n_clutch);
+    row[GB_T_OWC] = -bg_node_effort(p, M->n_owc);
+    row[GB_SLIP] = bg_node_flow(p, M->n_clutch);
+    row[GB_CAP] = sig_value(&M->s_cap, t);
+    /* output shaft torque: spring + damper on the relative-speed junction */
+    row[GB_T_SHAFT] = bg_node_effort(p, M->n_kout) + bg_node_effort(p, M->n_rout);
+    for (int i = 0; i < 3; i++)
+        row[GB_F1 + i] = bg_node_effort(p, M->n_m[i]) + bg_node_effort(p, M->n_rm[i]);
+    /* output acceleration: the load momentum derivative over its inertia */
+    row[GB_OUT_ACC] = M->x_out >= 0 ? bg_last_xdot(p)[M->x_out] / M->D.J_o : NAN;
+    row[GB_CL_MODE] = M->clutch.mode;
+    row[GB_OWC_MODE] = M->owc.mode;
+}

@@ -1,0 +1,57 @@
+/*
+** run.h -- runs the cases of a scenario: builds each gearbox model,
+** integrates it, streams DIR/cases/CASE/trajectory.csv, computes the metrics,
+** the shift phases and the energy ledger, writes metrics.json, scenario.ini,
+** and DIR/manifest.json. Cases run in parallel threads (-j N); a failed case
+** is recorded in the manifest and does not stop the others.
+*/
+#ifndef SL_RUN_H
+#define SL_RUN_H
+
+#include "scenario.h"
+#include "sim.h"
+
+#define SL_VERSION "0.1.0"
+
+typedef struct run_metrics {
+    double steady_low[6], steady_high[6];   /* sun, planet1, planet2, carrier, ring, output */
+    double overshoot_pct, peak_output, shift_start, lockup_time, shift_duration;
+    double settling_time, peak_accel, peak_jerk, clutch_energy;
+    double torque_phase_end, inertia_phase_s, torque_phase_s;
+    /* energy ledger, J */
+    double W_motor, W_load, dE_stored, residual, residual_pct;
+    double diss[24];
+    char diss_name[24][24];
+    int ndiss;
+    sim_stats st;
+    int nstates;
+} run_metrics;
+
+typedef struct run_case_result {
+    int ok;
+    int code;               /* SL_EXIT_* on failure */
+    char error[1200];
+    run_metrics m;
+} run_case_result;
+
+typedef struct run_opts {
+    const char *outdir;
+    int jobs;
+    int quiet;
+    const char *cmdline;
+} run_opts;
+
+/* Runs every case; results[] has s->ncases entries (caller allocates).
+** Returns 0 if all cases succeeded, else the worst exit code (3 for a solver
+** failure) with the first error in e. Output files are atomic. */
+int run_scenario(const scenario *s, const run_opts *o, run_case_result *results, sl_err *e);
+
+/* Runs one case in memory only (no files): for tests and benchmarks. The
+** callback, if given, receives each output row (GB_NCOLS values). */
+int run_case_mem(const sc_case *c, run_metrics *m,
+                 void (*row_cb)(void *ctx, const double *row), void *ctx, sl_err *e);
+
+/* Names of the metrics' steady-state members. */
+extern const char *const RUN_MEMBERS[6];
+
+#endif

@@ -1,0 +1,77 @@
+/*
+** scenario.h -- scenario files (INI, parsed with libinih): inheritance with
+** `base = FILE`, `--set section.key=value` overrides, validation of every
+** key against the documented parameter table (unit, default, range), and
+** expansion of cases: each [case.NAME] section (or one implicit "baseline"
+** case) becomes the cartesian product of its multi-valued keys
+** ("shift.duration = 0.5, 1, 2").
+**
+** Sections the core does not interpret (figure.*, report, animation,
+** limits, compare, model) are kept verbatim for the modules that read them.
+** Duplicate keys inside one file are an error; a key in the including file
+** replaces the one from its base; --set replaces both.
+*/
+#ifndef SL_SCENARIO_H
+#define SL_SCENARIO_H
+
+#include "gearbox.h"
+
+typedef struct sc_sim {
+    double end, output_dt, rtol, atol_speed, atol_torque, max_step;
+    long max_steps, max_samples;
+    int max_cases;
+} sc_sim;
+
+typedef struct sc_params {
+    gb_params gb;
+    sc_sim sim;
+} sc_params;
+
+typedef struct sc_kv {
+    char *section, *key, *value;
+    char *file;
+    int line;
+} sc_kv;
+
+typedef struct sc_case {
+    char id[96];
+    char group[72];
+    sc_params P;
+    int nover;               /* overrides that define this case */
+    char *over_key[16];      /* "section.key" */
+    char *over_val[16];
+} sc_case;
+
+typedef struct scenario {
+    char *path;
+    char name[128];
+    char hash[65];           /* SHA-256 of the resolved key/value text */
+    sc_kv *kv;
+    int nkv;
+    sc_case *cases;
+    int ncases;
+} scenario;
+
+/* Loads, validates and expands. sets: "section.key=value" strings. Returns
+** NULL with e (code SL_EXIT_INPUT, message "file:line: section.key: ...").
+** The caller frees with sc_free. */
+scenario *sc_load(const char *path, const char *const *sets, int nsets, sl_err *e);
+void sc_free(scenario **s);
+
+/* Raw value of section.key (last definition), or NULL; *kv gets its record. */
+const char *sc_get(const scenario *s, const char *section, const char *key, const sc_kv **kv);
+/* Finds the record of a key for error messages ("file:line: "); writes a
+** prefix into buf (empty when unknown). */
+void sc_where(const scenario *s, const char *section, const char *key, char *buf, size_t n);
+
+/* Writes the resolved parameters of a case as INI text (every key, with its
+** unit in a comment). */
+void sc_case_ini(const sc_case *c, sl_buf *out);
+/* Writes the documented parameter table (for `shiftlab check --keys`). */
+void sc_doc(sl_buf *out);
+/* Default parameters (as if from an empty scenario). */
+void sc_defaults(sc_params *P);
+/* Applies one "section.key" = value to P (for tests and tools); -1 with e. */
+int sc_apply(sc_params *P, const char *sectkey, const char *value, sl_err *e);
+
+#endif

@@ -1,0 +1,250 @@
+/*
+** sim.c -- CVODES driver for a compiled bond graph (see sim.h).
+**
+** CVODES (rather than CVODE) because its quadrature feature integrates the
+** energy-ledger powers along the same steps without putting them under error
+** control or into the Newton iteration.
+*/
+#include "sim.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cvodes/cvodes.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+typedef struct simctx {
+    bg_prog *p;
+    const sim_opts *o;
+    int nx;
+} simctx;
+
+static int f_rhs(realtype t, N_Vector y, N_Vector yd, void *ud)
+{
+    simctx *c = ud;
+    bg_rhs(c->p, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yd));
+    const double *d = N_VGetArrayPointer(yd);
+    for (int i = 0; i < c->nx; i++)
+        if (!isfinite(d[i])) return 1; /* recoverable: CVODE cuts the step */
+    return 0;
+}
+
+static int f_roots(realtype t, N_Vector y, realtype *g, void *ud)
+{
+    simctx *c = ud;
+    bg_roots(c->p, t, N_VGetArrayPointer(y), g);
+    return 0;
+}
+
+static int f_quad(realtype t, N_Vector y, N_Vector qd, void *ud)
+{
+    simctx *c = ud;
+    c->o->quad(c->o->quad_ctx, c->p, t, N_VGetArrayPointer(y), N_VGetArrayPointer(qd));
+    return 0;
+}
+
+/* Names the largest-magnitude components of the weighted local error, so a
+** failure message says which states are involved. */
+static void worst_states(void *mem, bg_prog *p, int nx, SUNContext sctx, char *buf, size_t n)
+{
+    N_Vector ele = N_VNew_Serial(nx, sctx), w = N_VNew_Serial(nx, sctx);
+    buf[0] = 0;
+    if (!ele || !w) goto out;
+    if (CVodeGetEstLocalErrors(mem, ele) != CV_SUCCESS || CVodeGetErrWeights(mem, w) != CV_SUCCESS)
+        goto out;
+    double *a = N_VGetArrayPointer(ele), *b = N_VGetArrayPointer(w);
+    int best[2] = {-1, -1};
+    for (int i = 0; i < nx; i++) {
+        double v = fabs(a[i] * b[i]);
+        if (best[0] < 0 || v > fabs(a[best[0]] * b[best[0]])) {
+            best[1] = best[0];
+            best[0] = i;
+        } else if (best[1] < 0 || v > fabs(a[best[1]] * b[best[1]])) {
+            best[1] = i;
+        }
+    }
+    if (best[0] >= 0)
+        snprintf(buf, n, "; states with the largest error: %s%s%s", bg_state_name(p, best[0]),
+                 best[1] >= 0 ? ", " : "", best[1] >= 0 ? bg_state_name(p, best[1]) : "");
+out:
+    if (ele) N_VDestroy(ele);
+    if (w) N_VDestroy(w);
+}
+
+int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, void *octx,
+            sim_stats *st, sl_err *e)
+{
+    double wall0 = sl_wall_time();
+    memset(st, 0, sizeof *st);
+    int nx = bg_nstates(p);
+    int nr = bg_nroots(p);
+    int nq = o->quad ? o->nquad : 0;
+    simctx c = {p, o, nx};
+    SUNContext sctx = NULL;
+    void *mem = NULL;
+    N_Vector y = NULL, yi = NULL, q = NULL, qi = NULL;
+    SUNMatrix A = NULL;
+    SUNLinearSolver LS = NULL;
+    int rc = -1;
+    char why[300] = "";
+
+    if (SUNContext_Create(NULL, &sctx) != 0) {
+        sl_seterr(e, SL_EXIT_SOLVER, "cannot create a SUNDIALS context");
+        return -1;
+    }
+    y = N_VNew_Serial(nx, sctx);
+    yi = N_VNew_Serial(nx, sctx);
+    if (!y || !yi) goto alloc_fail;
+    memcpy(N_VGetArrayPointer(y), x0, sizeof(double) * (size_t)nx);
+    mem = CVodeCreate(CV_BDF, sctx);
+    if (!mem) goto alloc_fail;
+    if (CVodeInit(mem, f_rhs, o->t0, y) != CV_SUCCESS) goto alloc_fail;
+    CVodeSetUserData(mem, &c);
+    if (o->atol_vec) {
+        N_Vector av = N_VNew_Serial(nx, sctx);
+        if (!av) goto alloc_fail;
+        memcpy(N_VGetArrayPointer(av), o->atol_vec, sizeof(double) * (size_t)nx);
+        CVodeSVtolerances(mem, o->rtol, av);
+        N_VDestroy(av);
+    } else {
+        CVodeSStolerances(mem, o->rtol, o->atol);
+    }
+    A = SUNDenseMatrix(nx, nx, sctx);
+    LS = SUNLinSol_Dense(y, A, sctx);
+    if (!A || !LS || CVodeSetLinearSolver(mem, LS, A) != CV_SUCCESS) goto alloc_fail;
+    CVodeSetMaxNumSteps(mem, o->max_steps > 0 ? o->max_steps : 500000);
+    if (o->max_step > 0) CVodeSetMaxStep(mem, o->max_step);
+    CVodeSetMaxErrTestFails(mem, 20);
+    CVodeSetMaxConvFails(mem, 50);
+    /* BDF orders above 2 are not A-stable: the lightly damped mesh and
+    ** one-way-clutch modes (1-10 kHz) then force tiny steps (measured: 64k
+    ** steps at order 5 against 3.9k at order 2 for the baseline). */
+    CVodeSetMaxOrd(mem, o->max_order > 0 ? o->max_order : 2);
+    CVodeSetNoInactiveRootWarn(mem);
+    if (nr > 0 && CVodeRootInit(mem, nr, f_roots) != CV_SUCCESS) goto alloc_fail;
+    if (nq > 0) {
+        q = N_VNew_Serial(nq, sctx);
+        qi = N_VNew_Serial(nq, sctx);
+        if (!q || !qi) goto alloc_fail;
+        N_VConst(0.0, q);
+        if (CVodeQuadInit(mem, f_quad, q) != CV_SUCCESS) goto alloc_fail;
+        CVodeSetQuadErrCon(mem, SUNFALSE);
+    }
+
+    bg_events(p, o->t0, N_VGetArrayPointer(y));
+    long nout = (long)floor((o->t_end - o->t0) / o->dt_out + 1e-9);
+    long k = 0;
+    if (out(octx, p, o->t0, N_VGetArrayPointer(y), nq ? N_VGetArrayPointer(q) : NULL) != 0)
+        goto cb_fail;
+    k = 1;
+    int bi = 0;
+    while (bi < o->nbreaks && o->breaks[bi] <= o->t0 + 1e-12) bi++;
+    double t = o->t0;
+    long budget = o->max_steps > 0 ? o->max_steps : 500000;
+    long steps_before = 0;
+    while (k <= nout) {
+        double tstop = (bi < o->nbreaks && o->breaks[bi] < o->t_end) ? o->breaks[bi] : o->t_end;
+        CVodeSetStopTime(mem, tstop);
+        double tret;
+        int flag = CVode(mem, tstop, y, &tret, CV_ONE_STEP);
+        long ns = 0;
+        CVodeGetNumSteps(mem, &ns);
+        if (flag < 0) {
+            worst_states(mem, p, nx, sctx, why, sizeof why);
+            sl_seterr(e, SL_EXIT_SOLVER, "solver failed at t = %.6g s: %s%s", tret,
+                      CVodeGetReturnFlagName(flag), why);
+            st->t_reached = tret;
+            goto done;
+        }
+        if (steps_before + ns > budget) {
+            sl_seterr(e, SL_EXIT_SOLVER,
+                      "solver failed at t = %.6g s: step budget sim.max_steps = %ld exhausted "
+                      "(raise sim.max_steps)",
+                      tret, budget);
+            st->t_reached = tret;
+            goto done;
+        }
+        t = tret;
+        while (k <= nout) {
+            double tk = o->t0 + (double)k * o->dt_out;
+            if (tk > t + 1e-12 * (1 + fabs(t))) break;
+            if (tk > t) tk = t;
+            CVodeGetDky(mem, tk, 0, yi);
+            if (nq) CVodeGetQuadDky(mem, tk, 0, qi);
+            if (out(octx, p, tk, N_VGetArrayPointer(yi), nq ? N_VGetArrayPointer(qi) : NULL) != 0)
+                goto cb_fail;
+            k++;
+        }
+        int restart = 0;
+        if (flag == CV_ROOT_RETURN) {
+            st->root_events++;
+            bg_events(p, t, N_VGetArrayPointer(y));
+            restart = 1;
+        } else if (flag == CV_TSTOP_RETURN) {
+            if (bi < o->nbreaks && fabs(t - o->breaks[bi]) < 1e-9 * (1 + fabs(t))) {
+                bi++;
+                while (bi < o->nbreaks && o->breaks[bi] <= t + 1e-12) bi++;
+                bg_events(p, t, N_VGetArrayPointer(y));
+                restart = 1;
+            }
+            if (t >= o->t_end) break;
+        }
+        if (restart) {
+            long s1, r1, j1;
+            CVodeGetNumSteps(mem, &s1);
+            CVodeGetNumRhsEvals(mem, &r1);
+            CVodeGetNumJacEvals(mem, &j1);
+            st->steps += s1;
+            st->rhs_evals += r1;
+            st->jac_evals += j1;
+            steps_before += s1;
+            if (nq) CVodeGetQuad(mem, &tret, q);
+            CVodeReInit(mem, t, y);
+            if (nq) CVodeQuadReInit(mem, q);
+            st->restarts++;
+        }
+    }
+    /* flush remaining output points at t_end exactly */
+    while (k <= nout) {
+        double tk = fmin(o->t0 + (double)k * o->dt_out, t);
+        CVodeGetDky(mem, tk, 0, yi);
+        if (nq) CVodeGetQuadDky(mem, tk, 0, qi);
+        if (out(octx, p, tk, N_VGetArrayPointer(yi), nq ? N_VGetArrayPointer(qi) : NULL) != 0)
+            goto cb_fail;
+        k++;
+    }
+    st->t_reached = t;
+    rc = 0;
+    goto done;
+
+cb_fail:
+    rc = -1;
+    goto done;
+alloc_fail:
+    sl_seterr(e, SL_EXIT_SOLVER, "cannot set up the CVODE solver (out of memory or bad size)");
+done:
+    if (mem) {
+        long s1 = 0, r1 = 0, j1 = 0;
+        CVodeGetNumSteps(mem, &s1);
+        CVodeGetNumRhsEvals(mem, &r1);
+        CVodeGetNumJacEvals(mem, &j1);
+        st->steps += s1;
+        st->rhs_evals += r1;
+        st->jac_evals += j1;
+        CVodeFree(&mem);
+    }
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+    if (yi) N_VDestroy(yi);
+    if (q) N_VDestroy(q);
+    if (qi) N_VDestroy(qi);
+    SUNContext_Free(&sctx);
+    st->wall_ms = 1e3 * (sl_wall_time() - wall0);
+    return rc;
+}
