@@ -414,7 +414,13 @@ int gb_build(const gb_params *P, gb_model *M, sl_err *e)
         sig_table_add(&M->s_tff, tl, Tlow);
         sig_table_add(&M->s_tff, ts - P->b_pre, Tlow);
         sig_table_add(&M->s_tff, ts, Tlow * (1 - P->b_cut));
-        sig_table_add(&M->s_tff, ts + dd, Thigh);
+        /* during the inertia phase the sun carries (kappa-1) times the clutch
+        ** torque (massless set, OWC free): ramp to it with the capacity, hold,
+        ** then settle to the high-gear demand */
+        double Tsh = (D->kappa - 1) * D->T_hold;
+        sig_table_add(&M->s_tff, ts + P->ramp_fraction * dd, Tsh);
+        sig_table_add(&M->s_tff, ts + dd, Tsh);
+        sig_table_add(&M->s_tff, ts + dd + 0.3, Thigh);
         law_motor(&M->motor, P->motor_kp * P->s_damp, P->motor_ki * P->s_damp, P->motor_tmax,
                   &M->s_tff, &M->s_in);
         M->n_src = N(&B, BG_R, "MOTOR", 0);

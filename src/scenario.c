@@ -81,8 +81,8 @@ static const pdef PARAMS[] = {
     {"input", "scheme", T_SCHEME, G(scheme), 'A', R_NONE, 0, 0, "", "A: speed source, torque follows; B: speed-governed motor with a torque schedule"},
     {"input", "speed_rad_s", T_NUM, G(w_in), 628, R_POS, 0, 0, "rad/s", "input speed after launch (study: 628)"},
     {"input", "launch_s", T_NUM, G(t_launch), 2, R_POS, 0, 0, "s", "launch ramp 0 -> speed (load torque ramps with it)"},
-    {"input", "motor_kp", T_NUM, G(motor_kp), 20, R_NONNEG, 0, 0, "N*m*s/rad", "Scheme B speed governor gain"},
-    {"input", "motor_ki", T_NUM, G(motor_ki), 400, R_NONNEG, 0, 0, "N*m/rad", "Scheme B governor integral gain"},
+    {"input", "motor_kp", T_NUM, G(motor_kp), 4, R_NONNEG, 0, 0, "N*m*s/rad", "Scheme B speed governor gain"},
+    {"input", "motor_ki", T_NUM, G(motor_ki), 2, R_NONNEG, 0, 0, "N*m/rad", "Scheme B governor integral gain"},
     {"input", "motor_tmax", T_NUM, G(motor_tmax), 2000, R_POS, 0, 0, "N*m", "Scheme B torque limit"},
     {"input", "b_pre_s", T_NUM, G(b_pre), 0.5, R_POS, 0, 0, "s", "Scheme B: torque reduction starts this long before the shift"},
     {"input", "b_cut", T_NUM, G(b_cut), 0.3, R_RANGE, 0, 0.95, "", "Scheme B: fraction of low-gear torque removed before the shift"},
@@ -337,6 +337,7 @@ static int parse_file(scenario *s, const char *path, int depth, sl_err *e)
     /* a leading `base = FILE` (outside any section) is resolved first */
     ini_use_stack = 0;
     ini_max_line = 4096;
+    ini_initial_alloc = 4096;
     ini_allow_multiline = 0;
     ini_stop_on_first_error = 1;
     int start = s->nkv;
