@@ -290,10 +290,23 @@ static int assign(cstate *cs, int b, int recv)
     if (cs->erecv[b] == recv) return 0;
     if (cs->erecv[b] >= 0) {
         int f = g->bonds[b].from, t = g->bonds[b].to;
+        /* name who already fixes this junction's effort or flow */
+        int jn = (g->nodes[t].kind == BG_J0 || g->nodes[t].kind == BG_J1) ? t : f;
+        const char *other = NULL;
+        if (g->nodes[jn].kind == BG_J0 || g->nodes[jn].kind == BG_J1) {
+            const node *J = &g->nodes[jn];
+            for (int k = 0; k < J->nb; k++) {
+                int bb = J->bonds[k];
+                if (bb == b || cs->erecv[bb] < 0) continue;
+                int strong = J->kind == BG_J0 ? cs->erecv[bb] == jn : cs->erecv[bb] != jn;
+                if (strong) other = g->nodes[other_end(g, bb, jn)].name;
+            }
+        }
+        int me = (jn == t) ? f : t;
         return sl_seterr(cs->e, SL_EXIT_INPUT,
-                         "causal conflict on the bond %s -> %s at junction %s: both ends "
-                         "need to set its effort",
-                         g->nodes[f].name, g->nodes[t].name, bond_junction_name(g, b));
+                         "causal conflict at junction %s: %s and %s both impose its %s",
+                         g->nodes[jn].name, g->nodes[me].name, other ? other : "the graph",
+                         g->nodes[jn].kind == BG_J1 ? "flow" : "effort");
     }
     cs->erecv[b] = recv;
     cs->work[cs->nwork++] = g->bonds[b].from;

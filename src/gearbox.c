@@ -260,6 +260,46 @@ int gb_derive(const gb_params *P, gb_derived *D, sl_err *e)
         double f = tr / (2 * a) * (a - TL) * (a - TL) + (a - TL) * (Dd - tr) - Jeff * dw;
         if (f > 0) hi = a; else lo = a;
     }
+    /* The rigid estimate ignores the output compliance: for shifts short
+    ** against the shuffle period the ring side runs ahead of the load. Refine
+    ** on the two-mass model (ring side J1, load J_o, driveline k_out, c_out)
+    ** by bisection on the held torque so the ring side reaches the input speed
+    ** at t_shift + d_shift. */
+    {
+        double a_rigid = 0.5 * (lo + hi);
+        double J1 = Jeff - D->J_o, J2 = D->J_o, k = D->k_out, c = D->c_out;
+        double Tload = 0.5 * (load_at(P, wr0) + load_at(P, P->w_in));
+        double Tdrag = TL - Tload;
+        double alo = TL, ahi = 4 * a_rigid + 10;
+        for (int it = 0; it < 60; it++) {
+            double a = 0.5 * (alo + ahi);
+            double w1 = wr0, w2 = wr0, th = Tload / k, t = 0;
+            int n = 4000;
+            double h = 2 * Dd / n, tl = 1e300;
+            for (int i = 0; i < n; i++) {
+                /* explicit midpoint on the smooth two-mass model */
+                double Tc = (t < tr ? a * t / tr : a);
+                double Ts = k * th + c * (w1 - w2);
+                double d1 = (Tc > Ts + Tdrag || w1 > wr0) ? (Tc - Ts - Tdrag) / J1 : 0;
+                double d2 = (Ts - Tload) / J2;
+                double tm = t + h / 2, w1m = w1 + h / 2 * d1, w2m = w2 + h / 2 * d2;
+                double thm = th + h / 2 * (w1 - w2);
+                double Tcm = (tm < tr ? a * tm / tr : a), Tsm = k * thm + c * (w1m - w2m);
+                double d1m = (Tcm > Tsm + Tdrag || w1m > wr0) ? (Tcm - Tsm - Tdrag) / J1 : 0;
+                double d2m = (Tsm - Tload) / J2;
+                w1 += h * d1m;
+                w2 += h * d2m;
+                th += h * (w1m - w2m);
+                t += h;
+                if (w1 >= P->w_in) {
+                    tl = t;
+                    break;
+                }
+            }
+            if (tl > Dd) alo = a; else ahi = a;
+        }
+        lo = hi = 0.5 * (alo + ahi);
+    }
     D->T_hold = 0.5 * (lo + hi) / (kap - 1);
     D->t_lock_design = P->t_shift + P->d_shift;
     if (D->T_hold > P->cap_max)
