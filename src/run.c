@@ -461,6 +461,12 @@ int run_scenario(const scenario *s, const run_opts *o, run_case_result *res, sl_
         for (int i = 0; i < started; i++) pthread_join(th[i], NULL);
     }
     sl_buf b = {0};
+    sc_resolved_ini(s, &b);
+    char *sp = sl_aprintf("%s/scenario.ini", o->outdir);
+    int src = sl_write_file_atomic(sp, b.data, b.len, e);
+    free(sp);
+    sl_buf_free(&b);
+    if (src != 0) return -1;
     manifest_json(&b, s, o, res);
     char *mp = sl_aprintf("%s/manifest.json", o->outdir);
     int rc = sl_write_file_atomic(mp, b.data, b.len, e);

@@ -647,6 +647,11 @@ static int check_case(const scenario *s, const sc_case *c, sl_err *e)
     return 0;
 }
 
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
 scenario *sc_load(const char *path, const char *const *sets, int nsets, sl_err *e)
 {
     scenario *s = sl_calloc(1, sizeof *s);
@@ -731,11 +736,23 @@ scenario *sc_load(const char *path, const char *const *sets, int nsets, sl_err *
     } else {
         snprintf(s->name, sizeof s->name, "%s", nm);
     }
-    /* hash of the resolved key/value text (order-independent of files) */
+    /* hash of the resolved key/value text: sorted lines, so the same
+    ** resolved parameters give the same hash whatever the file layout */
     {
+        char **lines = sl_calloc((size_t)s->nkv + 1, sizeof(char *));
+        int nl = 0;
+        for (int i = 0; i < s->nkv; i++) {
+            if (s->kv[i].section[0] == 0) continue; /* base = ... */
+            lines[nl++] = sl_aprintf("[%s] %s = %s\n", s->kv[i].section, s->kv[i].key,
+                                     s->kv[i].value);
+        }
+        qsort(lines, (size_t)nl, sizeof(char *), cmp_str);
         sl_buf hb = {0};
-        for (int i = 0; i < s->nkv; i++)
-            sl_buf_printf(&hb, "[%s] %s = %s\n", s->kv[i].section, s->kv[i].key, s->kv[i].value);
+        for (int i = 0; i < nl; i++) {
+            sl_buf_puts(&hb, lines[i]);
+            free(lines[i]);
+        }
+        free(lines);
         sl_sha256_hex(hb.data ? hb.data : "", hb.len, s->hash);
         sl_buf_free(&hb);
     }
@@ -833,5 +850,21 @@ void sc_doc(sl_buf *out)
         fmt_param(d, &P, v, sizeof v);
         sl_buf_printf(out, "%-8s %-28s %-12s %-14s %s\n", d->section, d->key, v,
                       d->unit[0] ? d->unit : "-", d->doc);
+    }
+}
+
+void sc_resolved_ini(const scenario *s, sl_buf *out)
+{
+    sl_buf_printf(out, "; resolved scenario %s (from %s), hash %s\n", s->name, s->path, s->hash);
+    /* group by section in first-appearance order */
+    for (int i = 0; i < s->nkv; i++) {
+        int first = 1;
+        for (int j = 0; j < i; j++)
+            if (strcmp(s->kv[j].section, s->kv[i].section) == 0) first = 0;
+        if (!first || strcmp(s->kv[i].key, "base") == 0) continue;
+        sl_buf_printf(out, "\n[%s]\n", s->kv[i].section);
+        for (int j = i; j < s->nkv; j++)
+            if (strcmp(s->kv[j].section, s->kv[i].section) == 0)
+                sl_buf_printf(out, "%s = %s\n", s->kv[j].key, s->kv[j].value);
     }
 }

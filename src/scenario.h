@@ -67,6 +67,9 @@ void sc_where(const scenario *s, const char *section, const char *key, char *buf
 /* Writes the resolved parameters of a case as INI text (every key, with its
 ** unit in a comment). */
 void sc_case_ini(const sc_case *c, sl_buf *out);
+/* Writes every key of the scenario (bases and --set resolved) as one INI text
+** that sc_load accepts again: DIR/scenario.ini of a run. */
+void sc_resolved_ini(const scenario *s, sl_buf *out);
 /* Writes the documented parameter table (for `shiftlab check --keys`). */
 void sc_doc(sl_buf *out);
 /* Default parameters (as if from an empty scenario). */
