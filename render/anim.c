@@ -1,0 +1,1011 @@
+/*
+** anim.c -- the animation pipeline: angles from speeds, GL frames, Cairo
+** overlay, PNG frames, animated WebP and the contact sheet.
+**
+** Pipeline: a fixed pool of frame slots. The calling thread (GL context) takes a
+** free slot, renders frame k into it and marks it RENDERED. Worker threads take
+** rendered slots, draw the overlay, encode the PNG, copy a thumbnail into the
+** contact sheet if k is one of its 12 frames, and mark it OVERLAID. The WebP
+** thread takes slots strictly in frame order once OVERLAID, feeds
+** WebPAnimEncoderAdd and frees the slot. One mutex and one condition variable
+** guard all slot states; the first error wins and stops everybody.
+**
+** Encoding choices: PNG as RGB (no alpha), zlib level 2 with the SUB filter
+** (on these images level 2 + SUB is about 3x faster than the default level 6 +
+** adaptive filtering for ~15 % larger files). WebP lossy quality 80 at 640 px
+** wide: lossless 1280x720 frames of shaded gears cost ~0.5 MB each (>100 MB for
+** the animation), while the 640 px lossy version is small enough to embed in
+** the HTML report and still shows every tooth.
+*/
+#include "anim.h"
+
+#include <cairo-ft.h>
+#include <cairo.h>
+#include <errno.h>
+#include <math.h>
+#include <png.h>
+#include <pthread.h>
+#include <setjmp.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include <webp/encode.h>
+#include <webp/mux.h>
+
+#include "gear.h"
+#include "glr.h"
+#include "scene.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#define FONT_SANS "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"
+#define FONT_BOLD "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf"
+#define SHEET_COLS 4
+#define SHEET_ROWS 3
+#define CHART_PTS 480
+
+/* {====================================================================
+** Defaults, time base, angles
+** ===================================================================== */
+
+void anim_opts_default(anim_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->fps = 30;
+    o->width = 1280;
+    o->height = 720;
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    o->threads = n > 0 ? (int)n : 1;
+    o->png_level = 2;
+    o->webp_quality = 80;
+    o->webp_width = 640;
+    o->write_frames = 1;
+}
+
+void anim_gears_default(anim_gears *g)
+{
+    memset(g, 0, sizeof *g);
+    g->zs = 54; g->zp1 = 21; g->zp2 = 19; g->zr = 108; g->nplanets = 3;
+    g->module_m = 2e-3;
+    g->alpha_rad = 20.0 * M_PI / 180.0;
+    g->face_m = 0.03;
+}
+
+int anim_frame_count(double start, double end, double fps, double time_scale)
+{
+    if (!(fps > 0) || !(time_scale > 0) || !(end >= start) || !isfinite(end - start)) return 0;
+    double n = floor((end - start) * fps / time_scale + 1e-9) + 1;
+    if (n > 1e7) return 0;
+    return (int)n;
+}
+
+anim_state anim_classify(double sun, double carrier, double slip, double torque,
+                         double torque_eps)
+{
+    if (fabs(slip) <= fmax(0.5, 0.002 * fabs(sun))) return ANIM_HIGH;
+    if (fabs(carrier) <= 0.01 * fabs(sun) + 0.1 && fabs(torque) <= torque_eps) return ANIM_LOW;
+    return ANIM_SHIFTING;
+}
+
+const char *anim_state_name(anim_state s)
+{
+    return s == ANIM_LOW ? "LOW GEAR" : s == ANIM_HIGH ? "HIGH GEAR" : "SHIFTING";
+}
+
+/* Index i with t[i] <= x < t[i+1] (clamped). */
+static size_t find_seg(const double *t, size_t n, double x)
+{
+    if (x <= t[0]) return 0;
+    if (x >= t[n - 1]) return n - 2;
+    size_t lo = 0, hi = n - 1;
+    while (hi - lo > 1) {
+        size_t mid = (lo + hi) / 2;
+        if (t[mid] <= x) lo = mid; else hi = mid;
+    }
+    return lo;
+}
+
+static double interp(const double *t, const double *v, size_t n, double x)
+{
+    if (!v) return 0;
+    size_t i = find_seg(t, n, x);
+    double h = t[i + 1] - t[i];
+    double u = h > 0 ? (x - t[i]) / h : 0;
+    if (u < 0) u = 0;
+    if (u > 1) u = 1;
+    return v[i] + u * (v[i + 1] - v[i]);
+}
+
+/* Integral of the linear interpolant of v from t[0] to x. */
+static double integral_to(const double *t, const double *v, size_t n, double x)
+{
+    double s = 0;
+    if (x <= t[0]) return 0;
+    if (x > t[n - 1]) x = t[n - 1];
+    size_t i;
+    for (i = 0; i + 1 < n && t[i + 1] <= x; i++) s += 0.5 * (v[i] + v[i + 1]) * (t[i + 1] - t[i]);
+    if (i + 1 < n && x > t[i]) {
+        double h = t[i + 1] - t[i], d = x - t[i];
+        double slope = h > 0 ? (v[i + 1] - v[i]) / h : 0;
+        s += v[i] * d + 0.5 * slope * d * d;
+    }
+    return s;
+}
+
+static int track_ok(const anim_track *tr)
+{
+    if (!tr || tr->n < 2 || !tr->t || !tr->sun || !tr->carrier) return 0;
+    for (size_t i = 0; i + 1 < tr->n; i++)
+        if (!(tr->t[i + 1] > tr->t[i])) return 0;
+    return 1;
+}
+
+int anim_angles_at(const anim_gears *g, const anim_track *tr, double start, double t,
+                   double spin, int rigid, double out[5])
+{
+    if (!track_ok(tr)) return -1;
+    const double *v[5] = {tr->sun, tr->carrier, tr->ring, tr->planet1, tr->planet2};
+    for (int k = 0; k < 5; k++)
+        out[k] = v[k] ? spin * (integral_to(tr->t, v[k], tr->n, t) -
+                                integral_to(tr->t, v[k], tr->n, start))
+                      : 0;
+    if (rigid || !tr->ring) out[2] = out[1] + (double)g->zs / g->zr * (out[0] - out[1]);
+    if (rigid || !tr->planet1) out[3] = -(double)g->zs / g->zp1 * (out[0] - out[1]);
+    if (rigid || !tr->planet2) out[4] = (double)g->zs / g->zp2 * (out[0] - out[1]);
+    return 0;
+}
+
+/* Cumulative integrals at the track samples, for O(log n) angle look-ups. */
+typedef struct cumul {
+    double *c[5];
+} cumul;
+
+static void cumul_build(cumul *cu, const anim_track *tr)
+{
+    const double *v[5] = {tr->sun, tr->carrier, tr->ring, tr->planet1, tr->planet2};
+    for (int k = 0; k < 5; k++) {
+        cu->c[k] = NULL;
+        if (!v[k]) continue;
+        cu->c[k] = sl_malloc(tr->n * sizeof(double));
+        cu->c[k][0] = 0;
+        for (size_t i = 1; i < tr->n; i++)
+            cu->c[k][i] = cu->c[k][i - 1] + 0.5 * (v[k][i] + v[k][i - 1]) * (tr->t[i] - tr->t[i - 1]);
+    }
+}
+
+static double cumul_at(const cumul *cu, int k, const anim_track *tr, const double *v, double x)
+{
+    if (x <= tr->t[0]) return 0;
+    if (x >= tr->t[tr->n - 1]) return cu->c[k][tr->n - 1];
+    size_t i = find_seg(tr->t, tr->n, x);
+    double h = tr->t[i + 1] - tr->t[i], d = x - tr->t[i];
+    return cu->c[k][i] + v[i] * d + 0.5 * (v[i + 1] - v[i]) / h * d * d;
+}
+
+static void cumul_free(cumul *cu)
+{
+    for (int k = 0; k < 5; k++) free(cu->c[k]);
+}
+
+/* }==================================================================== */
+
+/* {====================================================================
+** Synthetic motion
+** ===================================================================== */
+
+void anim_synth_upshift(anim_synth *s, const anim_gears *g, double t_end, double dt,
+                        double t_shift, double shift_dur)
+{
+    size_t n = (size_t)floor(t_end / dt + 1e-9) + 1;
+    if (n < 2) n = 2;
+    s->buf = sl_calloc(n * 9, sizeof(double));
+    double *t = s->buf, *sun = t + n, *p1 = sun + n, *p2 = p1 + n, *car = p2 + n, *ring = car + n,
+           *slip = ring + n, *tq = slip + n;
+    double ws = 628.0, kr = (double)g->zs / g->zr;
+    for (size_t i = 0; i < n; i++) {
+        double ti = i * dt, u = (ti - t_shift) / shift_dur;
+        if (u < 0) u = 0;
+        if (u > 1) u = 1;
+        /* ring from ws*zs/zr (carrier held) to ws; carrier from Willis */
+        double wr = ws * (kr + (1 - kr) * u);
+        double wc = (g->zr * wr - g->zs * ws) / (g->zr - g->zs);
+        t[i] = ti;
+        sun[i] = ws;
+        car[i] = wc;
+        ring[i] = wr;
+        p1[i] = -(double)g->zs / g->zp1 * (ws - wc);
+        p2[i] = (double)g->zs / g->zp2 * (ws - wc);
+        slip[i] = wr - wc;
+        tq[i] = ti < t_shift ? 0.0 : u < 1 ? 150.0 : 100.0;
+    }
+    anim_track *tr = &s->track;
+    memset(tr, 0, sizeof *tr);
+    tr->n = n;
+    tr->t = t; tr->sun = sun; tr->planet1 = p1; tr->planet2 = p2; tr->carrier = car;
+    tr->ring = ring; tr->output = ring; tr->slip = slip; tr->clutch_torque = tq;
+}
+
+void anim_synth_free(anim_synth *s)
+{
+    if (!s) return;
+    free(s->buf);
+    s->buf = NULL;
+    memset(&s->track, 0, sizeof s->track);
+}
+
+/* }==================================================================== */
+
+/* {====================================================================
+** PNG writing (libpng's setjmp stays inside this function)
+** ===================================================================== */
+
+/* Writes a BGRA (alpha ignored) image as RGB PNG to path atomically. */
+static int write_png_bgra(const char *path, const unsigned char *px, int w, int h, size_t stride,
+                          int level, size_t *bytes, sl_err *e)
+{
+    sl_atomic a;
+    if (sl_atomic_open(&a, path, e) != 0) return ANIM_ERR_IO;
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
+    png_infop info = png ? png_create_info_struct(png) : NULL;
+    png_bytep *rows = NULL;
+    if (!png || !info) {
+        png_destroy_write_struct(&png, info ? &info : NULL);
+        sl_atomic_abort(&a);
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: libpng init failed", path), ANIM_ERR_ENC;
+    }
+    rows = sl_malloc((size_t)h * sizeof *rows);
+    if (setjmp(png_jmpbuf(png))) {
+        png_destroy_write_struct(&png, &info);
+        free(rows);
+        sl_atomic_abort(&a);
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: PNG encoding failed", path), ANIM_ERR_ENC;
+    }
+    png_init_io(png, a.fp);
+    png_set_compression_level(png, level);
+    png_set_filter(png, 0, level == 0 ? PNG_FILTER_NONE : PNG_FILTER_SUB);
+    png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, 8, PNG_COLOR_TYPE_RGB,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    png_set_bgr(png);
+    png_set_filler(png, 0, PNG_FILLER_AFTER);
+    for (int y = 0; y < h; y++) rows[y] = (png_bytep)(px + (size_t)y * stride);
+    png_write_image(png, rows);
+    png_write_end(png, NULL);
+    png_destroy_write_struct(&png, &info);
+    free(rows);
+    if (bytes) {
+        fflush(a.fp);
+        long pos = ftell(a.fp);
+        *bytes = pos > 0 ? (size_t)pos : 0;
+    }
+    return sl_atomic_commit(&a, e) == 0 ? ANIM_OK : ANIM_ERR_IO;
+}
+
+/* }==================================================================== */
+
+/* {====================================================================
+** Overlay
+** ===================================================================== */
+
+/* Per-thread fonts (FreeType faces are not shared between threads). */
+typedef struct fonts {
+    FT_Library lib;
+    FT_Face ft[2];
+    cairo_font_face_t *face[2];
+} fonts;
+
+static void fonts_open(fonts *f)
+{
+    memset(f, 0, sizeof *f);
+    if (FT_Init_FreeType(&f->lib) != 0) { f->lib = NULL; return; }
+    const char *paths[2] = {FONT_SANS, FONT_BOLD};
+    for (int i = 0; i < 2; i++) {
+        if (FT_New_Face(f->lib, paths[i], 0, &f->ft[i]) == 0)
+            f->face[i] = cairo_ft_font_face_create_for_ft_face(f->ft[i], 0);
+    }
+}
+
+static void fonts_close(fonts *f)
+{
+    for (int i = 0; i < 2; i++) {
+        if (f->face[i]) cairo_font_face_destroy(f->face[i]);
+        /* cairo may hold the face until its caches drop it; the FT face is
+        ** released after the cairo face (reference dropped above) */
+    }
+    for (int i = 0; i < 2; i++)
+        if (f->ft[i]) FT_Done_Face(f->ft[i]);
+    if (f->lib) FT_Done_FreeType(f->lib);
+    memset(f, 0, sizeof *f);
+}
+
+static void use_font(cairo_t *cr, const fonts *f, int bold, double size)
+{
+    if (f->face[bold]) cairo_set_font_face(cr, f->face[bold]);
+    else cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
+                                bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, size);
+}
+
+/* Read-only data every overlay needs. */
+typedef struct ovl_data {
+    const anim_track *tr;
+    double start, end, time_scale, spin_scale, fps, torque_eps;
+    double chart_v[CHART_PTS], chart_min, chart_max;
+} ovl_data;
+
+static void panel(cairo_t *cr, double x, double y, double w, double h, double r)
+{
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, x + w - r, y + r, r, -M_PI / 2, 0);
+    cairo_arc(cr, x + w - r, y + h - r, r, 0, M_PI / 2);
+    cairo_arc(cr, x + r, y + h - r, r, M_PI / 2, M_PI);
+    cairo_arc(cr, x + r, y + r, r, M_PI, 1.5 * M_PI);
+    cairo_close_path(cr);
+    cairo_set_source_rgba(cr, 0.05, 0.06, 0.08, 0.78);
+    cairo_fill(cr);
+}
+
+static void text(cairo_t *cr, double x, double y, const char *s)
+{
+    cairo_move_to(cr, x, y);
+    cairo_show_text(cr, s);
+}
+
+static void draw_overlay(unsigned char *px, int w, int h, double t, const ovl_data *d,
+                         const fonts *f)
+{
+    cairo_surface_t *s = cairo_image_surface_create_for_data(px, CAIRO_FORMAT_ARGB32, w, h, w * 4);
+    cairo_t *cr = cairo_create(s);
+    cairo_font_options_t *fo = cairo_font_options_create();
+    cairo_font_options_set_hint_style(fo, CAIRO_HINT_STYLE_NONE);
+    cairo_font_options_set_hint_metrics(fo, CAIRO_HINT_METRICS_OFF);
+    cairo_font_options_set_antialias(fo, CAIRO_ANTIALIAS_GRAY);
+    cairo_set_font_options(cr, fo);
+    cairo_font_options_destroy(fo);
+    double S = h / 720.0; /* layout designed for 720 px */
+    cairo_scale(cr, S, S);
+
+    const anim_track *tr = d->tr;
+    size_t n = tr->n;
+    double ws = interp(tr->t, tr->sun, n, t), wc = interp(tr->t, tr->carrier, n, t);
+    double wr = tr->ring ? interp(tr->t, tr->ring, n, t) : wc + (ws - wc) * 0.5;
+    double wo = tr->output ? interp(tr->t, tr->output, n, t) : wr;
+    double slip = tr->slip ? interp(tr->t, tr->slip, n, t) : wr - wc;
+    double tq = interp(tr->t, tr->clutch_torque, n, t);
+    anim_state st = anim_classify(ws, wc, slip, tq, d->torque_eps);
+
+    double x0 = 22, y0 = 22, pw = 372;
+    panel(cr, x0, y0, pw, 408, 10);
+    char buf[160];
+    cairo_set_source_rgb(cr, 0.85, 0.87, 0.92);
+    use_font(cr, f, 1, 17);
+    text(cr, x0 + 16, y0 + 30, "Double-pinion planetary upshift");
+    use_font(cr, f, 0, 15);
+    cairo_set_source_rgb(cr, 0.70, 0.73, 0.80);
+    text(cr, x0 + 16, y0 + 52, "sun in \xe2\x80\xa2 ring out \xe2\x80\xa2 clutch ring\xe2\x86\x94" "carrier");
+    use_font(cr, f, 1, 30);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    snprintf(buf, sizeof buf, "t = %.3f s", t);
+    text(cr, x0 + 16, y0 + 94, buf);
+    static const double SC[3][3] = {{0.45, 0.70, 1.0}, {1.0, 0.62, 0.20}, {0.40, 0.90, 0.45}};
+    cairo_set_source_rgb(cr, SC[st][0], SC[st][1], SC[st][2]);
+    use_font(cr, f, 1, 24);
+    text(cr, x0 + 16, y0 + 128, anim_state_name(st));
+
+    struct { const char *name; double v; float c[3]; } rows[] = {
+        {"sun (input)", ws, {0.93f, 0.68f, 0.18f}},
+        {"carrier", wc, {0.62f, 0.42f, 0.82f}},
+        {"ring = output", wo, {0.62f, 0.64f, 0.68f}},
+    };
+    use_font(cr, f, 0, 16);
+    double y = y0 + 162;
+    for (int i = 0; i < 3; i++, y += 25) {
+        cairo_set_source_rgb(cr, rows[i].c[0], rows[i].c[1], rows[i].c[2]);
+        cairo_rectangle(cr, x0 + 16, y - 12, 12, 12);
+        cairo_fill(cr);
+        cairo_set_source_rgb(cr, 0.90, 0.91, 0.95);
+        text(cr, x0 + 36, y, rows[i].name);
+        snprintf(buf, sizeof buf, "%7.1f rad/s  %6.0f rpm", rows[i].v, rows[i].v * 30 / M_PI);
+        text(cr, x0 + 160, y, buf);
+    }
+    y += 6;
+    cairo_set_source_rgb(cr, 0.90, 0.91, 0.95);
+    snprintf(buf, sizeof buf, "clutch slip    %7.1f rad/s", slip);
+    text(cr, x0 + 16, y, buf);
+    y += 25;
+    snprintf(buf, sizeof buf, "clutch torque  %7.1f N\xc2\xb7m", tq);
+    text(cr, x0 + 16, y, buf);
+    y += 25;
+    /* planets legend */
+    cairo_set_source_rgb(cr, 0.20, 0.45, 0.90);
+    cairo_rectangle(cr, x0 + 16, y - 12, 12, 12);
+    cairo_fill(cr);
+    cairo_set_source_rgb(cr, 0.25, 0.75, 0.35);
+    cairo_rectangle(cr, x0 + 32, y - 12, 12, 12);
+    cairo_fill(cr);
+    cairo_set_source_rgb(cr, 0.80, 0.82, 0.88);
+    use_font(cr, f, 0, 14);
+    text(cr, x0 + 52, y, "inner / outer planets (P1 / P2)");
+    y += 30;
+    cairo_set_source_rgb(cr, 0.98, 0.85, 0.45);
+    use_font(cr, f, 0, 14);
+    snprintf(buf, sizeof buf, "time scale: %.3g simulated s per video s (\xc3\x97%.3g)",
+             d->time_scale, d->time_scale);
+    text(cr, x0 + 16, y, buf);
+    y += 21;
+    snprintf(buf, sizeof buf, "spin scale: \xc3\x97%.3g (shown angle / real angle)",
+             d->spin_scale);
+    text(cr, x0 + 16, y, buf);
+    y += 21;
+    snprintf(buf, sizeof buf, "sun shown at %.2f rev per video s (real %.0f rev/s)",
+             ws * d->spin_scale / d->time_scale / (2 * M_PI), ws / (2 * M_PI));
+    text(cr, x0 + 16, y, buf);
+
+    /* strip chart of the output speed with a cursor */
+    double cx = x0, cy = 720 - 22 - 230, cw = pw, ch = 230;
+    panel(cr, cx, cy, cw, ch, 10);
+    double gx = cx + 56, gy = cy + 34, gw = cw - 72, gh = ch - 74;
+    cairo_set_source_rgb(cr, 0.85, 0.87, 0.92);
+    use_font(cr, f, 1, 14);
+    text(cr, cx + 16, cy + 22, "output speed [rad/s]");
+    cairo_set_line_width(cr, 1);
+    cairo_set_source_rgb(cr, 0.35, 0.38, 0.45);
+    cairo_rectangle(cr, gx + 0.5, gy + 0.5, gw, gh);
+    cairo_stroke(cr);
+    double lo = d->chart_min, hi = d->chart_max;
+    use_font(cr, f, 0, 12);
+    cairo_set_source_rgb(cr, 0.70, 0.73, 0.80);
+    for (int k = 0; k <= 2; k++) {
+        double v = lo + (hi - lo) * k / 2, yy = gy + gh - gh * k / 2.0;
+        snprintf(buf, sizeof buf, "%.0f", v);
+        cairo_text_extents_t ex;
+        cairo_text_extents(cr, buf, &ex);
+        text(cr, gx - 6 - ex.x_advance, yy + 4, buf);
+    }
+    snprintf(buf, sizeof buf, "%.2f s", d->start);
+    text(cr, gx, gy + gh + 16, buf);
+    snprintf(buf, sizeof buf, "%.2f s", d->end);
+    cairo_text_extents_t ex;
+    cairo_text_extents(cr, buf, &ex);
+    text(cr, gx + gw - ex.x_advance, gy + gh + 16, buf);
+    cairo_set_source_rgb(cr, 0.62, 0.78, 1.0);
+    cairo_set_line_width(cr, 2);
+    for (int i = 0; i < CHART_PTS; i++) {
+        double xx = gx + gw * i / (CHART_PTS - 1.0);
+        double yy = gy + gh - gh * (d->chart_v[i] - lo) / (hi - lo);
+        if (i == 0) cairo_move_to(cr, xx, yy); else cairo_line_to(cr, xx, yy);
+    }
+    cairo_stroke(cr);
+    double u = (t - d->start) / (d->end - d->start);
+    double xc = gx + gw * (u < 0 ? 0 : u > 1 ? 1 : u);
+    cairo_set_source_rgb(cr, 1.0, 0.45, 0.35);
+    cairo_set_line_width(cr, 1.5);
+    cairo_move_to(cr, xc, gy);
+    cairo_line_to(cr, xc, gy + gh);
+    cairo_stroke(cr);
+    cairo_arc(cr, xc, gy + gh - gh * (wo - lo) / (hi - lo), 4, 0, 2 * M_PI);
+    cairo_fill(cr);
+
+    cairo_destroy(cr);
+    cairo_surface_flush(s);
+    cairo_surface_destroy(s);
+}
+
+/* }==================================================================== */
+
+/* {====================================================================
+** Pipeline
+** ===================================================================== */
+
+enum { SLOT_FREE, SLOT_RENDERED, SLOT_BUSY, SLOT_OVERLAID };
+
+typedef struct slot {
+    int state, frame;
+    unsigned char *px;
+} slot;
+
+typedef struct pipe {
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    slot *slots;
+    int nslots, nframes, next_webp, done_rendering;
+    int failed;
+    sl_err err;
+    /* shared read-only */
+    int w, h;
+    const anim_opts *o;
+    const ovl_data *od;
+    double *frame_t;
+    char *frames_dir;
+    int sheet_idx[SHEET_COLS * SHEET_ROWS];
+    unsigned char *sheet; /* BGRA, (w/4*cols) x (h/4*rows) */
+    int tw, th;
+    /* WebP */
+    WebPAnimEncoder *enc;
+    int ww, wh;
+    /* statistics (under mu) */
+    double png_s, webp_s;
+    size_t png_bytes;
+} pipe_t;
+
+static void pipe_fail(pipe_t *p, const sl_err *e)
+{
+    pthread_mutex_lock(&p->mu);
+    if (!p->failed) {
+        p->failed = 1;
+        p->err = *e;
+    }
+    pthread_cond_broadcast(&p->cv);
+    pthread_mutex_unlock(&p->mu);
+}
+
+static void thumb(pipe_t *p, const unsigned char *px, int tile)
+{
+    int f = p->w / p->tw; /* box filter factor */
+    int ox = (tile % SHEET_COLS) * p->tw, oy = (tile / SHEET_COLS) * p->th;
+    size_t sst = (size_t)p->tw * SHEET_COLS * 4;
+    for (int y = 0; y < p->th; y++)
+        for (int x = 0; x < p->tw; x++) {
+            unsigned acc[4] = {0, 0, 0, 0};
+            for (int j = 0; j < f; j++) {
+                const unsigned char *q = px + ((size_t)(y * f + j) * p->w + (size_t)x * f) * 4;
+                for (int i = 0; i < f; i++)
+                    for (int c = 0; c < 4; c++) acc[c] += q[4 * i + c];
+            }
+            unsigned char *o = p->sheet + (size_t)(oy + y) * sst + (size_t)(ox + x) * 4;
+            for (int c = 0; c < 4; c++) o[c] = (unsigned char)((acc[c] + f * f / 2) / (f * f));
+        }
+}
+
+static void *png_worker(void *arg)
+{
+    pipe_t *p = arg;
+    fonts f;
+    fonts_open(&f);
+    for (;;) {
+        pthread_mutex_lock(&p->mu);
+        int pick = -1;
+        for (;;) {
+            if (p->failed) break;
+            int best = -1;
+            for (int i = 0; i < p->nslots; i++)
+                if (p->slots[i].state == SLOT_RENDERED &&
+                    (best < 0 || p->slots[i].frame < p->slots[best].frame))
+                    best = i;
+            if (best >= 0) { pick = best; break; }
+            if (p->done_rendering) break;
+            pthread_cond_wait(&p->cv, &p->mu);
+        }
+        if (pick >= 0) p->slots[pick].state = SLOT_BUSY;
+        pthread_mutex_unlock(&p->mu);
+        if (pick < 0) break;
+        slot *s = &p->slots[pick];
+        double t0 = sl_wall_time();
+        draw_overlay(s->px, p->w, p->h, p->frame_t[s->frame], p->od, &f);
+        size_t bytes = 0;
+        if (p->o->write_frames) {
+            char name[64];
+            snprintf(name, sizeof name, "frame_%04d.png", s->frame);
+            char *path = sl_path_join(p->frames_dir, name);
+            sl_err e = {0};
+            int rc = write_png_bgra(path, s->px, p->w, p->h, (size_t)p->w * 4, p->o->png_level,
+                                    &bytes, &e);
+            free(path);
+            if (rc != ANIM_OK) pipe_fail(p, &e);
+        }
+        for (int k = 0; k < SHEET_COLS * SHEET_ROWS; k++)
+            if (p->sheet_idx[k] == s->frame) thumb(p, s->px, k);
+        double dt = sl_wall_time() - t0;
+        pthread_mutex_lock(&p->mu);
+        p->png_s += dt;
+        p->png_bytes += bytes;
+        s->state = SLOT_OVERLAID;
+        pthread_cond_broadcast(&p->cv);
+        pthread_mutex_unlock(&p->mu);
+    }
+    fonts_close(&f);
+    return NULL;
+}
+
+static void *webp_worker(void *arg)
+{
+    pipe_t *p = arg;
+    WebPConfig cfg;
+    WebPConfigInit(&cfg);
+    if (p->o->webp_quality < 0) {
+        WebPConfigLosslessPreset(&cfg, 1);
+    } else {
+        cfg.quality = (float)p->o->webp_quality;
+        cfg.method = 3;
+    }
+    for (;;) {
+        pthread_mutex_lock(&p->mu);
+        int pick = -1;
+        for (;;) {
+            if (p->failed || p->next_webp >= p->nframes) break;
+            for (int i = 0; i < p->nslots; i++)
+                if (p->slots[i].state == SLOT_OVERLAID && p->slots[i].frame == p->next_webp)
+                    pick = i;
+            if (pick >= 0) break;
+            pthread_cond_wait(&p->cv, &p->mu);
+        }
+        pthread_mutex_unlock(&p->mu);
+        if (pick < 0) break;
+        slot *s = &p->slots[pick];
+        double t0 = sl_wall_time();
+        WebPPicture pic;
+        WebPPictureInit(&pic);
+        pic.use_argb = 1;
+        pic.width = p->w;
+        pic.height = p->h;
+        int ok = WebPPictureImportBGRA(&pic, s->px, p->w * 4);
+        if (ok && (p->ww != p->w || p->wh != p->h)) ok = WebPPictureRescale(&pic, p->ww, p->wh);
+        int ts = (int)lround(s->frame * 1000.0 / p->o->fps);
+        if (ok) ok = WebPAnimEncoderAdd(p->enc, &pic, ts, &cfg);
+        WebPPictureFree(&pic);
+        double dt = sl_wall_time() - t0;
+        if (!ok) {
+            sl_err e = {0};
+            sl_seterr(&e, SL_EXIT_INPUT, "webp: encoding frame %d failed: %s", s->frame,
+                      WebPAnimEncoderGetError(p->enc));
+            pipe_fail(p, &e);
+        }
+        pthread_mutex_lock(&p->mu);
+        p->webp_s += dt;
+        s->state = SLOT_FREE;
+        p->next_webp++;
+        pthread_cond_broadcast(&p->cv);
+        pthread_mutex_unlock(&p->mu);
+    }
+    return NULL;
+}
+
+/* Everything needed to render frames on the GL thread. */
+typedef struct renderer {
+    glr_ctx *gl;
+    scene *sc;
+    scene_camera cam;
+    gear_layout L;
+    cumul cu;
+} renderer;
+
+static int renderer_open(renderer *r, const anim_gears *g, const anim_track *tr, int w, int h,
+                         sl_err *e)
+{
+    memset(r, 0, sizeof *r);
+    gear_set_spec gs = {.zs = g->zs, .zp1 = g->zp1, .zp2 = g->zp2, .zr = g->zr,
+                        .nplanets = g->nplanets, .m = g->module_m, .alpha = g->alpha_rad,
+                        .x_s = g->x_s, .x_p1 = g->x_p1, .x_p2 = g->x_p2, .x_r = g->x_r,
+                        .thin = 0.04};
+    if (gear_layout_compute(&gs, &r->L, e) != GEAR_OK) return ANIM_ERR_ARG;
+    r->gl = glr_create(GLR_BACKEND_AUTO, w, h, 4, e);
+    if (!r->gl) return ANIM_ERR_GL;
+    r->sc = scene_create(&r->L, g->face_m, 6, e);
+    if (!r->sc) { glr_free(&r->gl); return ANIM_ERR_GL; }
+    scene_default_camera(&r->L, g->face_m, w, h, &r->cam);
+    cumul_build(&r->cu, tr);
+    return ANIM_OK;
+}
+
+static void renderer_close(renderer *r)
+{
+    scene_free(&r->sc);
+    glr_free(&r->gl);
+    cumul_free(&r->cu);
+}
+
+static int render_frame(renderer *r, const anim_gears *g, const anim_track *tr, double start,
+                        double t, double spin, int rigid, unsigned char *px, int w, int h,
+                        sl_err *e)
+{
+    const double *v[5] = {tr->sun, tr->carrier, tr->ring, tr->planet1, tr->planet2};
+    double a[5];
+    for (int k = 0; k < 5; k++)
+        a[k] = v[k] ? spin * (cumul_at(&r->cu, k, tr, v[k], t) - cumul_at(&r->cu, k, tr, v[k], start))
+                    : 0;
+    gear_angles ga;
+    if (rigid || !tr->ring || !tr->planet1 || !tr->planet2) {
+        gear_angles_rigid(&r->L, a[0], a[1], &ga);
+        if (!rigid && tr->ring) ga.ring = a[2];
+        if (!rigid && tr->planet1) ga.p1_rel = a[3];
+        if (!rigid && tr->planet2) ga.p2_rel = a[4];
+    } else {
+        ga.sun = a[0]; ga.carrier = a[1]; ga.ring = a[2]; ga.p1_rel = a[3]; ga.p2_rel = a[4];
+    }
+    (void)g;
+    glr_begin(r->gl);
+    if (scene_draw(r->sc, &r->cam, &ga, w, h, e) != SCENE_OK) return ANIM_ERR_GL;
+    if (glr_read(r->gl, GLR_BGRA, px, (size_t)w * 4, e) != GLR_OK) return ANIM_ERR_GL;
+    return ANIM_OK;
+}
+
+/* Validates and resolves the automatic choices. */
+static int resolve_opts(const anim_gears *g, const anim_track *tr, const anim_opts *o,
+                        double *start, double *end, double *ts, double *spin, sl_err *e)
+{
+    if (!g || !o || !o->outdir)
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: missing gears, options or outdir"),
+               ANIM_ERR_ARG;
+    if (!track_ok(tr))
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: the track needs >= 2 samples at "
+                         "increasing times with sun and carrier speeds"), ANIM_ERR_ARG;
+    if (o->width < 64 || o->height < 36 || o->width > 7680 || o->height > 4320 ||
+        o->width % 4 || o->height % 4)
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: size %dx%d must be multiples of 4 in "
+                         "64x36..7680x4320", o->width, o->height), ANIM_ERR_ARG;
+    if (!(o->fps > 0 && o->fps <= 240))
+        return sl_seterr(e, SL_EXIT_INPUT, "animation.fps = %g: must be in (0, 240]", o->fps),
+               ANIM_ERR_ARG;
+    *start = o->start;
+    *end = o->end;
+    if (!(*end > *start)) {
+        *start = tr->t[0];
+        *end = tr->t[tr->n - 1];
+    }
+    if (*start < tr->t[0] || *end > tr->t[tr->n - 1] + 1e-9)
+        return sl_seterr(e, SL_EXIT_INPUT, "animation window [%g, %g] s lies outside the "
+                         "simulated time [%g, %g] s", *start, *end, tr->t[0], tr->t[tr->n - 1]),
+               ANIM_ERR_ARG;
+    *ts = o->time_scale > 0 ? o->time_scale : (*end - *start) / 10.0;
+    double dt = *ts / o->fps;
+    if (o->spin_scale > 0) {
+        *spin = o->spin_scale;
+    } else {
+        /* fastest tooth motion over the window: at most 1/4 pitch per frame */
+        double lim = INFINITY;
+        for (size_t i = 0; i < tr->n; i++) {
+            if (tr->t[i] < *start - 1e-9 || tr->t[i] > *end + 1e-9) continue;
+            double ws = tr->sun[i], wc = tr->carrier[i];
+            double wr = tr->ring ? tr->ring[i] : wc + (ws - wc) * g->zs / g->zr;
+            double p1 = tr->planet1 ? tr->planet1[i] : -(double)g->zs / g->zp1 * (ws - wc);
+            double p2 = tr->planet2 ? tr->planet2[i] : (double)g->zs / g->zp2 * (ws - wc);
+            double sp[4] = {fabs(ws), fmax(fabs(p1), fabs(p1 + wc)),
+                            fmax(fabs(p2), fabs(p2 + wc)), fabs(wr)};
+            int z[4] = {g->zs, g->zp1, g->zp2, g->zr};
+            for (int k = 0; k < 4; k++)
+                if (sp[k] > 0) lim = fmin(lim, 0.25 * 2 * M_PI / z[k] / (sp[k] * dt));
+        }
+        if (!isfinite(lim)) lim = 1;
+        double p10 = pow(10, floor(log10(lim))), m = lim / p10;
+        *spin = (m >= 5 ? 5 : m >= 2 ? 2 : 1) * p10;
+    }
+    int n = anim_frame_count(*start, *end, o->fps, *ts);
+    if (n < 1 || n > 100000)
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: %d frames for window [%g, %g] s, fps %g, "
+                         "time_scale %g (allowed 1..100000)", n, *start, *end, o->fps, *ts),
+               ANIM_ERR_ARG;
+    return ANIM_OK;
+}
+
+static void ovl_build(ovl_data *od, const anim_track *tr, double start, double end, double ts,
+                      double spin, double fps)
+{
+    memset(od, 0, sizeof *od);
+    od->tr = tr;
+    od->start = start;
+    od->end = end;
+    od->time_scale = ts;
+    od->spin_scale = spin;
+    od->fps = fps;
+    const double *out = tr->output ? tr->output : tr->ring ? tr->ring : tr->sun;
+    double lo = INFINITY, hi = -INFINITY;
+    for (int i = 0; i < CHART_PTS; i++) {
+        double t = start + (end - start) * i / (CHART_PTS - 1.0);
+        od->chart_v[i] = interp(tr->t, out, tr->n, t);
+        lo = fmin(lo, od->chart_v[i]);
+        hi = fmax(hi, od->chart_v[i]);
+    }
+    double pad = 0.08 * (hi - lo) + 1e-9 + 0.02 * fabs(hi);
+    od->chart_min = lo - pad;
+    od->chart_max = hi + pad;
+    double tmax = 0;
+    if (tr->clutch_torque)
+        for (size_t i = 0; i < tr->n; i++) tmax = fmax(tmax, fabs(tr->clutch_torque[i]));
+    od->torque_eps = fmax(1e-3 * tmax, 1e-6);
+}
+
+int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, anim_stats *st,
+                sl_err *e)
+{
+    double wall0 = sl_wall_time();
+    double start, end, ts, spin;
+    int rc = resolve_opts(g, tr, o, &start, &end, &ts, &spin, e);
+    if (rc != ANIM_OK) return rc;
+    int N = anim_frame_count(start, end, o->fps, ts), w = o->width, h = o->height;
+
+    pipe_t p;
+    memset(&p, 0, sizeof p);
+    p.w = w;
+    p.h = h;
+    p.o = o;
+    p.nframes = N;
+    p.frames_dir = sl_path_join(o->outdir, "frames");
+    if (sl_mkdirs(p.frames_dir, e) != 0) { free(p.frames_dir); return ANIM_ERR_IO; }
+
+    renderer r;
+    rc = renderer_open(&r, g, tr, w, h, e);
+    if (rc != ANIM_OK) { free(p.frames_dir); return rc; }
+
+    ovl_data *od = sl_malloc(sizeof *od);
+    ovl_build(od, tr, start, end, ts, spin, o->fps);
+    p.od = od;
+    p.frame_t = sl_malloc((size_t)N * sizeof(double));
+    for (int k = 0; k < N; k++) p.frame_t[k] = start + k * ts / o->fps;
+    for (int k = 0; k < SHEET_COLS * SHEET_ROWS; k++)
+        p.sheet_idx[k] = (int)lround((double)k * (N - 1) / (SHEET_COLS * SHEET_ROWS - 1));
+    p.tw = w / 4;
+    p.th = h / 4;
+    p.sheet = sl_calloc((size_t)p.tw * SHEET_COLS * p.th * SHEET_ROWS, 4);
+    p.ww = o->webp_width > 0 && o->webp_width < w ? o->webp_width : w;
+    p.wh = (int)lround((double)h * p.ww / w);
+    WebPAnimEncoderOptions eo;
+    WebPAnimEncoderOptionsInit(&eo);
+    eo.anim_params.loop_count = 0;
+    eo.anim_params.bgcolor = 0xff1c1f26;
+    p.enc = WebPAnimEncoderNew(p.ww, p.wh, &eo);
+    int nthreads = o->threads > 0 ? o->threads : 1;
+    p.nslots = nthreads + 3;
+    p.slots = sl_calloc((size_t)p.nslots, sizeof(slot));
+    for (int i = 0; i < p.nslots; i++) p.slots[i].px = sl_malloc((size_t)w * h * 4);
+    pthread_mutex_init(&p.mu, NULL);
+    pthread_cond_init(&p.cv, NULL);
+    pthread_t *tids = sl_calloc((size_t)nthreads + 1, sizeof(pthread_t));
+    int started = 0, webp_started = 0;
+    if (!p.enc) {
+        sl_seterr(&p.err, SL_EXIT_INPUT, "webp: WebPAnimEncoderNew failed");
+        p.failed = 1;
+    } else {
+        for (int i = 0; i < nthreads; i++)
+            if (pthread_create(&tids[i], NULL, png_worker, &p) == 0) started++;
+        webp_started = pthread_create(&tids[nthreads], NULL, webp_worker, &p) == 0;
+        if (started == 0 || !webp_started) {
+            sl_seterr(&p.err, SL_EXIT_INPUT, "animation: cannot start threads");
+            p.failed = 1;
+        }
+    }
+
+    double render_s = 0, last_report = wall0;
+    for (int k = 0; k < N; k++) {
+        pthread_mutex_lock(&p.mu);
+        int pick = -1;
+        while (!p.failed) {
+            for (int i = 0; i < p.nslots && pick < 0; i++)
+                if (p.slots[i].state == SLOT_FREE) pick = i;
+            if (pick >= 0) break;
+            pthread_cond_wait(&p.cv, &p.mu);
+        }
+        pthread_mutex_unlock(&p.mu);
+        if (pick < 0) break;
+        double t0 = sl_wall_time();
+        sl_err le = {0};
+        if (render_frame(&r, g, tr, start, p.frame_t[k], spin, o->rigid_pose, p.slots[pick].px, w,
+                         h, &le) != ANIM_OK) {
+            pipe_fail(&p, &le);
+            break;
+        }
+        double t1 = sl_wall_time();
+        render_s += t1 - t0;
+        pthread_mutex_lock(&p.mu);
+        p.slots[pick].frame = k;
+        p.slots[pick].state = SLOT_RENDERED;
+        pthread_cond_broadcast(&p.cv);
+        pthread_mutex_unlock(&p.mu);
+        if (!o->quiet && (t1 - last_report > 0.5 || k == N - 1)) {
+            fprintf(stderr, "\ranimation: frame %d/%d (%.1f frames/s)", k + 1, N,
+                    (k + 1) / (t1 - wall0));
+            last_report = t1;
+        }
+    }
+    pthread_mutex_lock(&p.mu);
+    p.done_rendering = 1;
+    pthread_cond_broadcast(&p.cv);
+    pthread_mutex_unlock(&p.mu);
+    for (int i = 0; i < nthreads; i++)
+        if (i < started) pthread_join(tids[i], NULL);
+    if (webp_started) pthread_join(tids[nthreads], NULL);
+    if (!o->quiet) fprintf(stderr, "\n");
+    renderer_close(&r);
+
+    rc = ANIM_OK;
+    size_t webp_bytes = 0, sheet_bytes = 0;
+    if (p.failed) {
+        *e = p.err;
+        rc = strstr(p.err.msg, "webp") ? ANIM_ERR_ENC : ANIM_ERR_IO;
+    } else {
+        WebPData wd;
+        WebPDataInit(&wd);
+        int ts_end = (int)lround(N * 1000.0 / o->fps);
+        if (!WebPAnimEncoderAdd(p.enc, NULL, ts_end, NULL) ||
+            !WebPAnimEncoderAssemble(p.enc, &wd)) {
+            rc = ANIM_ERR_ENC;
+            sl_seterr(e, SL_EXIT_INPUT, "webp: assembling the animation failed: %s",
+                      WebPAnimEncoderGetError(p.enc));
+        } else {
+            char *path = sl_path_join(o->outdir, "gearset.webp");
+            if (sl_write_file_atomic(path, wd.bytes, wd.size, e) != 0) rc = ANIM_ERR_IO;
+            webp_bytes = wd.size;
+            free(path);
+        }
+        WebPDataClear(&wd);
+        if (rc == ANIM_OK) {
+            char *path = sl_path_join(o->outdir, "contact_sheet.png");
+            rc = write_png_bgra(path, p.sheet, p.tw * SHEET_COLS, p.th * SHEET_ROWS,
+                                (size_t)p.tw * SHEET_COLS * 4, 6, &sheet_bytes, e);
+            free(path);
+        }
+    }
+    if (st) {
+        memset(st, 0, sizeof *st);
+        st->frames = N;
+        st->time_scale = ts;
+        st->spin_scale = spin;
+        st->wall_s = sl_wall_time() - wall0;
+        st->render_s = render_s;
+        st->png_s = p.png_s;
+        st->webp_s = p.webp_s;
+        st->png_bytes = p.png_bytes;
+        st->webp_bytes = webp_bytes;
+        st->sheet_bytes = sheet_bytes;
+        st->fps = N / st->wall_s;
+    }
+    if (p.enc) WebPAnimEncoderDelete(p.enc);
+    for (int i = 0; i < p.nslots; i++) free(p.slots[i].px);
+    free(p.slots);
+    free(tids);
+    free(p.sheet);
+    free(p.frame_t);
+    free(p.frames_dir);
+    free(od);
+    pthread_mutex_destroy(&p.mu);
+    pthread_cond_destroy(&p.cv);
+    return rc;
+}
+
+int anim_bench(const anim_gears *g, const anim_track *tr, const anim_opts *o, anim_stats *st,
+               double *png_only_s, sl_err *e)
+{
+    anim_stats s0;
+    int rc = anim_render(g, tr, o, &s0, e);
+    if (rc != ANIM_OK) return rc;
+    if (st) *st = s0;
+    double start, end, ts, spin;
+    resolve_opts(g, tr, o, &start, &end, &ts, &spin, e);
+    int N = s0.frames, w = o->width, h = o->height;
+    renderer r;
+    rc = renderer_open(&r, g, tr, w, h, e);
+    if (rc != ANIM_OK) return rc;
+    ovl_data *od = sl_malloc(sizeof *od);
+    ovl_build(od, tr, start, end, ts, spin, o->fps);
+    fonts f;
+    fonts_open(&f);
+    unsigned char *px = sl_malloc((size_t)w * h * 4);
+    char *path = sl_path_join(o->outdir, "bench_png_only.png");
+    double png_s = 0;
+    for (int k = 0; k < N && rc == ANIM_OK; k++) {
+        double t = start + k * ts / o->fps;
+        rc = render_frame(&r, g, tr, start, t, spin, o->rigid_pose, px, w, h, e);
+        if (rc != ANIM_OK) break;
+        draw_overlay(px, w, h, t, od, &f);
+        double t0 = sl_wall_time();
+        rc = write_png_bgra(path, px, w, h, (size_t)w * 4, o->png_level, NULL, e);
+        png_s += sl_wall_time() - t0;
+    }
+    unlink(path);
+    free(path);
+    free(px);
+    fonts_close(&f);
+    free(od);
+    renderer_close(&r);
+    if (png_only_s) *png_only_s = png_s;
+    if (!o->quiet && rc == ANIM_OK)
+        fprintf(stderr, "bench: %d frames %dx%d: pipeline %.2f s (%.1f frames/s; render %.1f "
+                "ms/frame on the GL thread), libpng alone %.2f s (%.1f ms/frame, level %d): "
+                "ratio %.2f; PNG %.1f MB, WebP %.2f MB\n", N, w, h, s0.wall_s, s0.fps,
+                1e3 * s0.render_s / N, png_s, 1e3 * png_s / N, o->png_level, s0.wall_s / png_s,
+                s0.png_bytes / 1e6, s0.webp_bytes / 1e6);
+    return rc;
+}
+
+/* }==================================================================== */

@@ -1,0 +1,144 @@
+/*
+** anim.h -- animation of the gear set from simulated speeds: frames (PNG), an
+** animated WebP and a contact sheet.
+**
+** Input is plain data: tooth data (anim_gears) and sampled speeds (anim_track).
+** Member angles are integrated from the speeds with the trapezoid rule (exact
+** for speeds varying linearly between samples) from the window start, and
+** multiplied by the visual spin scale.
+**
+** TIME BASE (the definition used everywhere):
+**   time_scale  = simulated seconds shown per second of video (0.4 means the
+**                 video runs 2.5x slower than reality);
+**   spin_scale  = displayed rotation angle / simulated rotation angle (real
+**                 speeds, ~100 rev/s, would alias at video rates);
+**   frame k (k = 0 .. N-1) shows simulated time t_k = start + k*time_scale/fps;
+**   N = floor((end - start)*fps/time_scale + 1e-9) + 1, so the first frame is at
+**   `start`, no frame is later than `end`, and the video lasts N/fps seconds.
+** A member turning at w rad/s (simulated) therefore turns at
+** w*spin_scale/time_scale rad per video second; both scales are printed on
+** every frame.
+**
+** Outputs under opts.outdir: frames/frame_0000.png ... (RGB, zlib level
+** png_level), gearset.webp (animated; lossy quality webp_quality, or lossless
+** when webp_quality < 0, at webp_width pixels wide), contact_sheet.png (4x3
+** thumbnails of evenly spaced frames). Every file is written under a temporary
+** name and renamed into place.
+**
+** Threads: GL rendering runs on the calling thread (it owns the GL context);
+** overlay + PNG encoding run on `threads` worker threads, and WebP assembly on
+** one more thread in frame order. Pixels are deterministic for the same input
+** on the same machine (see glr.h for the llvmpipe settings).
+*/
+#ifndef ANIM_H
+#define ANIM_H
+
+#include <stddef.h>
+
+#include "util.h"
+
+enum { ANIM_OK = 0, ANIM_ERR_ARG = -1, ANIM_ERR_GL = -2, ANIM_ERR_IO = -3, ANIM_ERR_ENC = -4 };
+
+/* Tooth data. alpha in radians, module and face width in metres. Zero
+** profile shifts are the usual case (standard centre distances). */
+typedef struct anim_gears {
+    int zs, zp1, zp2, zr, nplanets;
+    double module_m, alpha_rad, face_m;
+    double x_s, x_p1, x_p2, x_r;
+} anim_gears;
+
+/* Sampled motion, n >= 2 samples at increasing times t [s]. Speeds in rad/s;
+** planet1/planet2 are spins RELATIVE to the carrier. output is the output
+** shaft speed (the ring in this gearbox), slip = ring - carrier [rad/s],
+** clutch_torque [N m]. planet1, planet2, ring may be NULL: they are then taken
+** from the rigid kinematics of sun and carrier. output, slip, clutch_torque
+** may be NULL (output = ring, slip = ring - carrier, torque shown as 0). */
+typedef struct anim_track {
+    size_t n;
+    const double *t, *sun, *planet1, *planet2, *carrier, *ring, *output, *slip,
+        *clutch_torque;
+} anim_track;
+
+typedef struct anim_opts {
+    double start, end;   /* window [s]; start >= end means the whole track */
+    double fps;          /* video frames per second (default 30) */
+    double time_scale;   /* simulated s per video s; <= 0: the window lasts 10 video s */
+    double spin_scale;   /* displayed/simulated angle; <= 0: automatic (the fastest
+                            member moves at most 1/4 tooth pitch per frame, rounded
+                            down to 1, 2 or 5 x 10^k) */
+    int width, height;   /* frame size (default 1280 x 720) */
+    int threads;         /* PNG worker threads (default: online CPUs, at least 1) */
+    int quiet;           /* no progress on stderr */
+    int png_level;       /* zlib level 0..9 (default 2) */
+    int webp_quality;    /* 0..100 lossy (default 80); < 0: lossless */
+    int webp_width;      /* WebP width in pixels (default 640; 0: frame width) */
+    int rigid_pose;      /* nonzero: pose planets and ring from sun and carrier only */
+    int write_frames;    /* nonzero (default): write frames/frame_NNNN.png */
+    const char *outdir;  /* output directory (created) */
+} anim_opts;
+
+typedef struct anim_stats {
+    int frames;
+    double time_scale, spin_scale;  /* the values used (after the automatic choice) */
+    double wall_s;                  /* whole anim_render call */
+    double render_s;                /* main thread: pose + draw + read-back */
+    double png_s;                   /* sum over frames of overlay + PNG encoding */
+    double webp_s;                  /* WebP thread busy time */
+    size_t png_bytes, webp_bytes, sheet_bytes;
+    double fps;                     /* frames / wall_s */
+} anim_stats;
+
+/* Fills o with the defaults above (window: whole track). */
+void anim_opts_default(anim_opts *o);
+
+/* N for a window, as defined above; 0 if the arguments are invalid. */
+int anim_frame_count(double start, double end, double fps, double time_scale);
+
+/* Gear state shown on the overlay. */
+typedef enum anim_state { ANIM_LOW = 0, ANIM_SHIFTING = 1, ANIM_HIGH = 2 } anim_state;
+/* Classifies one sample: HIGH when |slip| <= max(0.5, 0.002 |sun|) rad/s; LOW
+** when the carrier is (nearly) held, |carrier| <= 0.01 |sun| + 0.1 rad/s, and
+** the clutch carries less than `torque_eps`; SHIFTING otherwise. */
+anim_state anim_classify(double sun, double carrier, double slip, double clutch_torque,
+                         double torque_eps);
+const char *anim_state_name(anim_state s);
+
+/* Member angles at simulated time t for a window starting at `start`:
+** spin_scale * integral(start..t) of each speed (trapezoid; linear between
+** samples; clamped to the track's time range). Output order: sun, carrier, ring,
+** planet1 (relative), planet2 (relative). With rigid != 0, planets and ring come
+** from sun and carrier by the tooth ratios. Returns 0 or -1 (bad track). */
+int anim_angles_at(const anim_gears *g, const anim_track *tr, double start, double t,
+                   double spin_scale, int rigid, double out[5]);
+
+/* Renders the animation (see the header comment). st may be NULL. Returns
+** ANIM_OK or a negative ANIM_ERR_* with e filled; on error no partial
+** gearset.webp or contact sheet is left behind (frames already written stay). */
+int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, anim_stats *st,
+                sl_err *e);
+
+/* Benchmark: runs anim_render with o, then renders the same frames again and
+** times libpng alone encoding them on one thread with the same settings.
+** *png_only_s gets that time. Prints a summary to stderr unless o->quiet. */
+int anim_bench(const anim_gears *g, const anim_track *tr, const anim_opts *o, anim_stats *st,
+               double *png_only_s, sl_err *e);
+
+/* Synthetic prescribed motion for tests and benchmarks: sun at 628 rad/s; low
+** gear (carrier held, ring = output = 314) until t_shift, then the ring speed
+** rises linearly to 628 over shift_dur (carrier = 2 ring - sun, slip = sun -
+** ring), high gear after. Clutch torque 150 N m while slipping, 100 N m locked.
+** Planet speeds follow 54/21/19/108 kinematics. Arrays are owned by the
+** anim_synth; free with anim_synth_free. */
+typedef struct anim_synth {
+    anim_track track;
+    double *buf;
+} anim_synth;
+void anim_synth_upshift(anim_synth *s, const anim_gears *g, double t_end, double dt,
+                        double t_shift, double shift_dur);
+void anim_synth_free(anim_synth *s);
+
+/* The reference gear data: 54/21/19/108, three pairs, m = 2 mm, 20 degrees,
+** 30 mm face width, no profile shift. */
+void anim_gears_default(anim_gears *g);
+
+#endif

@@ -1,0 +1,240 @@
+/*
+** glr.c -- headless GL context: OSMesa backend, multisample FBO, top-down
+** read-back. The backend-specific part is the `backend` section (create,
+** destroy); everything after it is plain GL 3.3 and shared by any backend.
+**
+** OSMesa facts used (render-notes.md (a)): OSMesaCreateContextAttribs with a
+** CORE profile 3.3 request gives 4.5 Core on llvmpipe; the OSMesa visual has no
+** multisampling, so we render into our own 4x FBO and resolve into a
+** single-sample FBO; OSMesa copies its own colour buffer into the user buffer on
+** glFinish, so that buffer is kept tiny (we never draw into FBO 0).
+*/
+#include "glr.h"
+
+#include <GL/osmesa.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define OSM_BUF 16 /* side of OSMesa's (unused) window-system buffer */
+
+struct glr_ctx {
+    glr_backend backend;
+    int w, h, samples;
+    OSMesaContext osm;
+    unsigned char *osm_buf;
+    GLuint fbo_ms, rb_color_ms, rb_depth_ms; /* multisample draw target */
+    GLuint fbo_rs, rb_color_rs;              /* resolved single-sample target */
+    unsigned char *row;                      /* one row for the vertical flip */
+};
+
+static void set_env_defaults(void)
+{
+    if (!getenv("GALLIUM_DRIVER")) setenv("GALLIUM_DRIVER", "llvmpipe", 0);
+    if (!getenv("LP_NUM_THREADS")) {
+        long n = sysconf(_SC_NPROCESSORS_ONLN);
+        if (n < 1) n = 1;
+        if (n > 8) n = 8;
+        char buf[16];
+        snprintf(buf, sizeof buf, "%ld", n);
+        setenv("LP_NUM_THREADS", buf, 0);
+    }
+}
+
+/* {====================================================================
+** Backend: OSMesa
+** ===================================================================== */
+
+static int osmesa_create(glr_ctx *c, sl_err *e)
+{
+    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0,
+                           OSMESA_STENCIL_BITS, 0, OSMESA_ACCUM_BITS, 0,
+                           OSMESA_PROFILE, OSMESA_CORE_PROFILE,
+                           OSMESA_CONTEXT_MAJOR_VERSION, 3, OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+    c->osm = OSMesaCreateContextAttribs(attribs, NULL);
+    if (!c->osm)
+        return sl_seterr(e, SL_EXIT_INPUT, "glr: OSMesaCreateContextAttribs failed (need a GL "
+                         "3.3 core profile; GALLIUM_DRIVER=%s)", getenv("GALLIUM_DRIVER"));
+    c->osm_buf = sl_calloc(OSM_BUF * OSM_BUF, 4);
+    if (!OSMesaMakeCurrent(c->osm, c->osm_buf, GL_UNSIGNED_BYTE, OSM_BUF, OSM_BUF))
+        return sl_seterr(e, SL_EXIT_INPUT, "glr: OSMesaMakeCurrent failed");
+    OSMesaPixelStore(OSMESA_Y_UP, 0);
+    return 0;
+}
+
+static void osmesa_destroy(glr_ctx *c)
+{
+    if (c->osm) OSMesaDestroyContext(c->osm);
+    c->osm = NULL;
+    free(c->osm_buf);
+    c->osm_buf = NULL;
+}
+
+/* }==================================================================== */
+
+static int make_fbos(glr_ctx *c, sl_err *e)
+{
+    GLint maxs = 1;
+    glGetIntegerv(GL_MAX_SAMPLES, &maxs);
+    if (c->samples > maxs) c->samples = maxs;
+    if (c->samples < 1) c->samples = 1;
+
+    glGenFramebuffers(1, &c->fbo_ms);
+    glGenRenderbuffers(1, &c->rb_color_ms);
+    glGenRenderbuffers(1, &c->rb_depth_ms);
+    glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_ms);
+    glBindRenderbuffer(GL_RENDERBUFFER, c->rb_color_ms);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, c->samples > 1 ? c->samples : 0, GL_RGBA8,
+                                     c->w, c->h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                              c->rb_color_ms);
+    glBindRenderbuffer(GL_RENDERBUFFER, c->rb_depth_ms);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, c->samples > 1 ? c->samples : 0,
+                                     GL_DEPTH_COMPONENT24, c->w, c->h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                              c->rb_depth_ms);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        return sl_seterr(e, SL_EXIT_INPUT, "glr: multisample framebuffer incomplete");
+
+    glGenFramebuffers(1, &c->fbo_rs);
+    glGenRenderbuffers(1, &c->rb_color_rs);
+    glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_rs);
+    glBindRenderbuffer(GL_RENDERBUFFER, c->rb_color_rs);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, c->w, c->h);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                              c->rb_color_rs);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        return sl_seterr(e, SL_EXIT_INPUT, "glr: resolve framebuffer incomplete");
+    glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_ms);
+    GLenum err = glGetError();
+    if (err != GL_NO_ERROR)
+        return sl_seterr(e, SL_EXIT_INPUT, "glr: GL error 0x%x creating framebuffers", err);
+    return 0;
+}
+
+glr_ctx *glr_create(glr_backend backend, int w, int h, int samples, sl_err *e)
+{
+    if (w < 1 || h < 1 || w > 8192 || h > 8192) {
+        sl_seterr(e, SL_EXIT_INPUT, "glr: invalid size %dx%d (1..8192)", w, h);
+        return NULL;
+    }
+    if (backend == GLR_BACKEND_AUTO) backend = GLR_BACKEND_OSMESA;
+    if (backend != GLR_BACKEND_OSMESA) {
+        sl_seterr(e, SL_EXIT_INPUT, "glr: backend %d not available", (int)backend);
+        return NULL;
+    }
+    set_env_defaults();
+    glr_ctx *c = sl_calloc(1, sizeof *c);
+    c->backend = backend;
+    c->w = w;
+    c->h = h;
+    c->samples = samples;
+    c->row = sl_malloc((size_t)w * 4);
+    if (osmesa_create(c, e) != 0 || make_fbos(c, e) != 0) {
+        glr_free(&c);
+        return NULL;
+    }
+    return c;
+}
+
+void glr_free(glr_ctx **pc)
+{
+    if (!pc || !*pc) return;
+    glr_ctx *c = *pc;
+    if (c->osm) {
+        if (c->fbo_ms) glDeleteFramebuffers(1, &c->fbo_ms);
+        if (c->fbo_rs) glDeleteFramebuffers(1, &c->fbo_rs);
+        GLuint rbs[3] = {c->rb_color_ms, c->rb_depth_ms, c->rb_color_rs};
+        glDeleteRenderbuffers(3, rbs);
+    }
+    osmesa_destroy(c);
+    free(c->row);
+    free(c);
+    *pc = NULL;
+}
+
+int glr_width(const glr_ctx *c) { return c->w; }
+int glr_height(const glr_ctx *c) { return c->h; }
+int glr_samples(const glr_ctx *c) { return c->samples; }
+const char *glr_renderer(const glr_ctx *c)
+{
+    (void)c;
+    const GLubyte *s = glGetString(GL_RENDERER);
+    return s ? (const char *)s : "?";
+}
+
+int glr_begin(glr_ctx *c)
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_ms);
+    glViewport(0, 0, c->w, c->h);
+    return GLR_OK;
+}
+
+int glr_read(glr_ctx *c, glr_format fmt, unsigned char *dst, size_t stride, sl_err *e)
+{
+    if (stride < (size_t)c->w * 4) return sl_seterr(e, SL_EXIT_INPUT, "glr: stride too small"),
+                                          GLR_ERR_ARG;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->fbo_ms);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, c->fbo_rs);
+    glBlitFramebuffer(0, 0, c->w, c->h, 0, 0, c->w, c->h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->fbo_rs);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glPixelStorei(GL_PACK_ROW_LENGTH, (GLint)(stride / 4));
+    glReadPixels(0, 0, c->w, c->h, fmt == GLR_BGRA ? GL_BGRA : GL_RGBA, GL_UNSIGNED_BYTE, dst);
+    glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+    glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_ms);
+    GLenum err = glGetError();
+    if (err != GL_NO_ERROR)
+        return sl_seterr(e, SL_EXIT_INPUT, "glr: GL error 0x%x in read-back", err), GLR_ERR_GL;
+    /* GL rows are bottom-up: flip in place */
+    size_t rb = (size_t)c->w * 4;
+    for (int y = 0; y < c->h / 2; y++) {
+        unsigned char *a = dst + (size_t)y * stride, *b = dst + (size_t)(c->h - 1 - y) * stride;
+        memcpy(c->row, a, rb);
+        memcpy(a, b, rb);
+        memcpy(b, c->row, rb);
+    }
+    return GLR_OK;
+}
+
+static GLuint compile(GLenum type, const char *src, sl_err *e)
+{
+    GLuint s = glCreateShader(type);
+    glShaderSource(s, 1, &src, NULL);
+    glCompileShader(s);
+    GLint ok = 0;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[800];
+        glGetShaderInfoLog(s, sizeof log, NULL, log);
+        sl_seterr(e, SL_EXIT_INPUT, "glr: %s shader: %s",
+                  type == GL_VERTEX_SHADER ? "vertex" : "fragment", log);
+        glDeleteShader(s);
+        return 0;
+    }
+    return s;
+}
+
+GLuint glr_program(const char *vs, const char *fs, sl_err *e)
+{
+    GLuint v = compile(GL_VERTEX_SHADER, vs, e);
+    if (!v) return 0;
+    GLuint f = compile(GL_FRAGMENT_SHADER, fs, e);
+    if (!f) { glDeleteShader(v); return 0; }
+    GLuint p = glCreateProgram();
+    glAttachShader(p, v);
+    glAttachShader(p, f);
+    glLinkProgram(p);
+    glDeleteShader(v);
+    glDeleteShader(f);
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[800];
+        glGetProgramInfoLog(p, sizeof log, NULL, log);
+        sl_seterr(e, SL_EXIT_INPUT, "glr: link: %s", log);
+        glDeleteProgram(p);
+        return 0;
+    }
+    return p;
+}

@@ -1,0 +1,73 @@
+/*
+** scene.h -- 3D scene of the double-pinion gear set, drawn with GL 3.3 core.
+**
+** Meshes come from gear.c outlines extruded over the face width: sun (with a
+** shaft through its bore), three P1 and three P2 planets on pins, the ring with
+** internal teeth and an outer rim, and the carrier as two plates joined by the
+** planet pins: the back plate is opaque, the front plate translucent (alpha
+** 0.25) so the planets show through it. The gear axis is world +z; the face of
+** the set looks towards +z. Lighting is Blinn-Phong with a key and a fill light;
+** colours: sun gold, P1 blue, P2 green, ring steel grey, carrier violet.
+**
+** The camera is fixed: a three-quarter view from the +z side, the set shifted
+** right in the frame on wide images so the left part stays free for the
+** overlay text (scene_default_camera).
+**
+** A scene holds GL objects: create, draw and free it with the same GL context
+** current (see glr.h).
+*/
+#ifndef SCENE_H
+#define SCENE_H
+
+#include "gear.h"
+#include "util.h"
+
+enum { SCENE_OK = 0, SCENE_ERR_ARG = -1, SCENE_ERR_GL = -2 };
+
+typedef struct scene scene;
+
+/* Camera: look-at, vertical field of view, clip planes, and a shift of the
+** projected image in normalised device coordinates (x right, y up, -1..1). */
+typedef struct scene_camera {
+    double eye[3], target[3], up[3];
+    double fovy;          /* radians */
+    double znear, zfar;
+    double shift_x, shift_y;
+} scene_camera;
+
+/* Builds the meshes for the layout with face width `face` (same unit as the
+** module) and uploads them; `res` is gear_outline's segments per flank.
+** Returns NULL with e filled on failure. */
+scene *scene_create(const gear_layout *L, double face, int res, sl_err *e);
+void scene_free(scene **s);
+
+/* Number of triangles drawn per frame (for statistics). */
+size_t scene_triangles(const scene *s);
+
+/* The fixed three-quarter camera for an image of w x h pixels: looks at the
+** middle of the set from 38 degrees off the axis, fits the ring's rim into
+** 82 % of the image height and, when w/h > 1.4, shifts the set right so its
+** centre sits at 63 % of the width. */
+void scene_default_camera(const gear_layout *L, double face, int w, int h, scene_camera *cam);
+
+/* Column-major 4x4 view and projection matrices (OpenGL convention; the
+** projection includes the NDC shift). */
+void scene_camera_matrices(const scene_camera *cam, int w, int h, double view[16],
+                           double proj[16]);
+
+/* Projects a world point to pixel coordinates (x right, y DOWN from the top
+** left corner, pixel centres at .5). Returns 0, or -1 if the point is behind
+** the camera. */
+int scene_project(const scene_camera *cam, int w, int h, const double p[3], double *px,
+                  double *py);
+
+/* Model matrix of a placed member: translate (cx, cy, 0), rotate by rot about z. */
+void scene_model_matrix(const gear_place *p, double m[16]);
+
+/* Draws one frame with the member angles `a` into the currently bound
+** framebuffer of w x h pixels (glr_begin first). Returns SCENE_OK or
+** SCENE_ERR_GL with e filled. */
+int scene_draw(scene *s, const scene_camera *cam, const gear_angles *a, int w, int h,
+               sl_err *e);
+
+#endif

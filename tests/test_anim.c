@@ -1,0 +1,363 @@
+/*
+** test_anim.c -- camera and pose math, the time base, angle integration, a
+** small golden render and the whole animation pipeline (render/anim.c,
+** render/scene.c, render/glr.c).
+**
+** Motion: the synthetic upshift of anim_synth_upshift -- low gear until
+** t = 10 s (carrier held, ring 314 rad/s), linear shift to high gear by 12 s
+** (everything at 628 rad/s). Expected: angles equal the exact integrals of the
+** piecewise-linear speeds; a 192x108 render matches tests/golden/scene_small.png
+** within RMS 2 (regenerate with SHIFTLAB_REGEN_GOLDEN=1); the WebP decodes
+** with libwebpdemux into exactly N frames.
+**
+** SHIFTLAB_BENCH=1 additionally runs anim_bench at 1280x720 (not a test: it
+** prints frame rate and sizes).
+*/
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <dirent.h>
+#include <math.h>
+#include <png.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <webp/demux.h>
+
+#include "anim.h"
+#include "gear.h"
+#include "glr.h"
+#include "scene.h"
+
+/* Double-precision comparison (cmocka's assert_float_equal works in float). */
+#define assert_near(a, b, tol)                                                            \
+    do {                                                                                  \
+        double a_ = (a), b_ = (b);                                                        \
+        if (!(fabs(a_ - b_) <= (tol)))                                                    \
+            fail_msg("%s = %.17g, expected %.17g (tol %g)", #a, a_, b_, (double)(tol));   \
+    } while (0)
+
+#define GOLDEN "tests/golden/scene_small.png"
+
+static void test_frame_count(void **state)
+{
+    (void)state;
+    /* 4 simulated s at 0.4 sim s per video s and 30 fps: 10 video s, 300 steps */
+    assert_int_equal(anim_frame_count(9, 13, 30, 0.4), 301);
+    assert_int_equal(anim_frame_count(0, 1, 10, 1), 11);
+    assert_int_equal(anim_frame_count(0, 1.05, 10, 1), 11); /* no frame after end */
+    assert_int_equal(anim_frame_count(5, 5, 30, 1), 1);
+    assert_int_equal(anim_frame_count(0, 1, 0, 1), 0);
+    assert_int_equal(anim_frame_count(0, 1, 30, 0), 0);
+    assert_int_equal(anim_frame_count(2, 1, 30, 1), 0);
+}
+
+static void test_angles(void **state)
+{
+    (void)state;
+    anim_gears g;
+    anim_gears_default(&g);
+    anim_synth s;
+    anim_synth_upshift(&s, &g, 14, 0.01, 10, 2);
+    double a[5];
+    const double spin = 1e-3;
+    /* low gear: carrier still, ring at half the sun speed */
+    assert_int_equal(anim_angles_at(&g, &s.track, 8, 9.5, spin, 0, a), 0);
+    assert_near(a[0], spin * 628 * 1.5, 1e-9);
+    assert_near(a[1], 0, 1e-12);
+    assert_near(a[2], spin * 314 * 1.5, 1e-9);
+    assert_near(a[3], -spin * 628 * 54.0 / 21 * 1.5, 1e-9);
+    assert_near(a[4], spin * 628 * 54.0 / 19 * 1.5, 1e-9);
+    /* across the shift: ring speed 314 + 157 (t-10) on [10, 12]; from 9 to 11
+    ** the ring turns 314*2 + 157/2 rad */
+    assert_int_equal(anim_angles_at(&g, &s.track, 9, 11, spin, 0, a), 0);
+    assert_near(a[2], spin * (314 * 2 + 78.5), 1e-9);
+    /* carrier = 2 ring - sun: 0 at 10 s, 628 at 12 s; integral 10..11 = 157 */
+    assert_near(a[1], spin * 157, 1e-9);
+    /* rigid pose gives the same angles for a consistent track */
+    double b[5];
+    assert_int_equal(anim_angles_at(&g, &s.track, 9, 11, spin, 1, b), 0);
+    for (int k = 0; k < 5; k++) assert_near(a[k], b[k], 1e-9);
+    /* high gear: one block, planets still relative to the carrier */
+    double c[5], d[5];
+    anim_angles_at(&g, &s.track, 0, 13, 1, 0, c);
+    anim_angles_at(&g, &s.track, 0, 13.5, 1, 0, d);
+    for (int k = 0; k < 3; k++) assert_near(d[k] - c[k], 628 * 0.5, 1e-6);
+    assert_near(d[3] - c[3], 0, 1e-9);
+    anim_synth_free(&s);
+    /* gear state */
+    assert_int_equal(anim_classify(628, 0, 314, 0, 0.1), ANIM_LOW);
+    assert_int_equal(anim_classify(628, 100, 264, 150, 0.1), ANIM_SHIFTING);
+    assert_int_equal(anim_classify(628, 628, 0.01, 100, 0.1), ANIM_HIGH);
+}
+
+static void test_camera_pose(void **state)
+{
+    (void)state;
+    gear_set_spec gs = {.zs = 54, .zp1 = 21, .zp2 = 19, .zr = 108, .nplanets = 3, .m = 2e-3,
+                        .alpha = 20 * M_PI / 180, .thin = 0.04};
+    gear_layout L;
+    assert_int_equal(gear_layout_compute(&gs, &L, NULL), GEAR_OK);
+    scene_camera cam;
+    scene_default_camera(&L, 0.03, 1280, 720, &cam);
+    /* the target lands at the shifted centre: x = (1 + shift)/2 * w */
+    double x, y, o[3] = {0, 0, 0};
+    assert_int_equal(scene_project(&cam, 1280, 720, o, &x, &y), 0);
+    assert_near(x, (1 + cam.shift_x) / 2 * 1280, 1e-6);
+    assert_near(y, 360, 1e-6);
+    /* any point on the line of sight projects to the same pixel */
+    double q[3] = {0.3 * cam.eye[0], 0.3 * cam.eye[1], 0.3 * cam.eye[2]}, x2, y2;
+    assert_int_equal(scene_project(&cam, 1280, 720, q, &x2, &y2), 0);
+    assert_near(x2, x, 1e-6);
+    assert_near(y2, y, 1e-6);
+    /* three-quarter view: 38 degrees between the line of sight and the axis */
+    double d = sqrt(cam.eye[0] * cam.eye[0] + cam.eye[1] * cam.eye[1] + cam.eye[2] * cam.eye[2]);
+    assert_near(acos(cam.eye[2] / d) * 180 / M_PI, 38, 1e-9);
+    /* the ring rim fits inside the frame at every angle */
+    double rim = gear_root_radius(&L.ring) + 0.12 * gear_pitch_radius(&L.ring);
+    for (int k = 0; k < 36; k++) {
+        double p[3] = {rim * cos(k * M_PI / 18), rim * sin(k * M_PI / 18), 0.015};
+        assert_int_equal(scene_project(&cam, 1280, 720, p, &x, &y), 0);
+        assert_true(x > 400 && x < 1280 && y > 0 && y < 720);
+    }
+    /* behind the camera */
+    double b[3] = {2 * cam.eye[0], 2 * cam.eye[1], 2 * cam.eye[2]};
+    assert_int_equal(scene_project(&cam, 1280, 720, b, &x, &y), -1);
+    /* model matrix: rotation about z then translation */
+    gear_place pl = {0.1, -0.2, M_PI / 2};
+    double m[16];
+    scene_model_matrix(&pl, m);
+    assert_near(m[0] * 1 + m[12], 0.1, 1e-12);  /* (1,0,0) -> (0.1, -0.2+1) */
+    assert_near(m[1] * 1 + m[13], 0.8, 1e-12);
+    /* planets orbit with the carrier and spin with carrier + relative angle */
+    gear_angles a = {0, M_PI / 3, 0, 0.25, 0};
+    gear_world w;
+    gear_world_pose(&L, &a, &w);
+    assert_near(atan2(w.p1[0].cy, w.p1[0].cx), M_PI / 3, 1e-12);
+    assert_near(w.p1[0].rot, L.p1_phase[0] + M_PI / 3 + 0.25, 1e-12);
+}
+
+/* ---- golden image ---- */
+
+static unsigned char *render_small(int w, int h)
+{
+    sl_err e = {0};
+    glr_ctx *c = glr_create(GLR_BACKEND_AUTO, w, h, 4, &e);
+    if (!c) fail_msg("%s", e.msg);
+    gear_set_spec gs = {.zs = 54, .zp1 = 21, .zp2 = 19, .zr = 108, .nplanets = 3, .m = 2e-3,
+                        .alpha = 20 * M_PI / 180, .thin = 0.04};
+    gear_layout L;
+    assert_int_equal(gear_layout_compute(&gs, &L, NULL), GEAR_OK);
+    scene *s = scene_create(&L, 0.03, 6, &e);
+    if (!s) fail_msg("%s", e.msg);
+    scene_camera cam;
+    scene_default_camera(&L, 0.03, w, h, &cam);
+    gear_angles a;
+    gear_angles_rigid(&L, 0.2, 0.05, &a);
+    unsigned char *px = malloc((size_t)w * h * 4);
+    assert_int_equal(glr_begin(c), GLR_OK);
+    assert_int_equal(scene_draw(s, &cam, &a, w, h, &e), SCENE_OK);
+    assert_int_equal(glr_read(c, GLR_RGBA, px, (size_t)w * 4, &e), GLR_OK);
+    scene_free(&s);
+    glr_free(&c);
+    return px;
+}
+
+static void test_golden_render(void **state)
+{
+    (void)state;
+    const int w = 192, h = 108;
+    unsigned char *px = render_small(w, h);
+    /* top rows are background, the middle shows the set: checks the row order */
+    assert_true(px[0] < 60 && px[1] < 60 && px[2] < 70);
+    png_image img;
+    if (getenv("SHIFTLAB_REGEN_GOLDEN") && atoi(getenv("SHIFTLAB_REGEN_GOLDEN")) == 1) {
+        memset(&img, 0, sizeof img);
+        img.version = PNG_IMAGE_VERSION;
+        img.width = w;
+        img.height = h;
+        img.format = PNG_FORMAT_RGBA;
+        assert_true(png_image_write_to_file(&img, GOLDEN, 0, px, w * 4, NULL));
+        fprintf(stderr, "wrote %s\n", GOLDEN);
+    }
+    memset(&img, 0, sizeof img);
+    img.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&img, GOLDEN))
+        fail_msg("cannot read %s (run from the repo root; SHIFTLAB_REGEN_GOLDEN=1 writes it)",
+                 GOLDEN);
+    assert_int_equal(img.width, w);
+    assert_int_equal(img.height, h);
+    img.format = PNG_FORMAT_RGBA;
+    unsigned char *gold = malloc((size_t)w * h * 4);
+    assert_true(png_image_finish_read(&img, NULL, gold, w * 4, NULL));
+    double sum = 0;
+    for (size_t i = 0; i < (size_t)w * h; i++)
+        for (int c = 0; c < 3; c++) { /* opaque: compare RGB as pytest-mpl does */
+            double d = (double)px[4 * i + c] - gold[4 * i + c];
+            sum += d * d;
+        }
+    double rms = sqrt(sum / ((double)w * h * 3));
+    if (rms > 2) fprintf(stderr, "golden RMS %.3f\n", rms);
+    assert_true(rms <= 2.0);
+    free(gold);
+    free(px);
+}
+
+/* ---- the pipeline ---- */
+
+static char *tmpdir(void)
+{
+    char tmpl[] = "/tmp/test_anim.XXXXXX";
+    char *d = mkdtemp(tmpl);
+    assert_non_null(d);
+    return strdup(d);
+}
+
+static void rm_rf(const char *dir)
+{
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0) fprintf(stderr, "cannot remove %s\n", dir);
+}
+
+static int count_frames(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) return -1;
+    int n = 0;
+    struct dirent *de;
+    while ((de = readdir(d)))
+        if (strncmp(de->d_name, "frame_", 6) == 0 && strstr(de->d_name, ".png") &&
+            !strstr(de->d_name, ".tmp"))
+            n++;
+    closedir(d);
+    return n;
+}
+
+static void test_pipeline(void **state)
+{
+    (void)state;
+    anim_gears g;
+    anim_gears_default(&g);
+    anim_synth s;
+    anim_synth_upshift(&s, &g, 14, 0.005, 10, 2);
+    char *dir = tmpdir();
+    anim_opts o;
+    anim_opts_default(&o);
+    o.start = 9.5;
+    o.end = 12.5;
+    o.fps = 10;
+    o.time_scale = 0.5;
+    o.width = 192;
+    o.height = 108;
+    o.webp_width = 0;
+    o.quiet = 1;
+    o.outdir = dir;
+    anim_stats st;
+    sl_err e = {0};
+    int rc = anim_render(&g, &s.track, &o, &st, &e);
+    if (rc != ANIM_OK) fail_msg("%s", e.msg);
+    int N = anim_frame_count(9.5, 12.5, 10, 0.5);
+    assert_int_equal(N, 61);
+    assert_int_equal(st.frames, N);
+    assert_true(st.spin_scale > 0);
+    char path[600];
+    snprintf(path, sizeof path, "%s/frames", dir);
+    assert_int_equal(count_frames(path), N);
+    snprintf(path, sizeof path, "%s/frames/frame_%04d.png", dir, N - 1);
+    struct stat sb;
+    assert_int_equal(stat(path, &sb), 0);
+
+    /* the WebP decodes into N frames of the right size */
+    snprintf(path, sizeof path, "%s/gearset.webp", dir);
+    size_t len = 0;
+    char *data = sl_read_file(path, 1 << 28, &len, &e);
+    assert_non_null(data);
+    assert_int_equal(len, st.webp_bytes);
+    WebPData wd = {(const uint8_t *)data, len};
+    WebPAnimDecoderOptions dopt;
+    assert_true(WebPAnimDecoderOptionsInit(&dopt));
+    dopt.color_mode = MODE_RGBA;
+    WebPAnimDecoder *dec = WebPAnimDecoderNew(&wd, &dopt);
+    assert_non_null(dec);
+    WebPAnimInfo info;
+    assert_true(WebPAnimDecoderGetInfo(dec, &info));
+    assert_int_equal(info.frame_count, (uint32_t)N);
+    assert_int_equal(info.canvas_width, 192);
+    assert_int_equal(info.canvas_height, 108);
+    int got = 0, last_ts = 0;
+    while (WebPAnimDecoderHasMoreFrames(dec)) {
+        uint8_t *buf;
+        int ts;
+        assert_true(WebPAnimDecoderGetNext(dec, &buf, &ts));
+        got++;
+        last_ts = ts;
+    }
+    assert_int_equal(got, N);
+    assert_int_equal(last_ts, (int)lround(N * 1000.0 / 10)); /* end of the last frame */
+    WebPAnimDecoderDelete(dec);
+    free(data);
+
+    /* contact sheet: 4 x 3 thumbnails of a quarter size */
+    snprintf(path, sizeof path, "%s/contact_sheet.png", dir);
+    png_image img;
+    memset(&img, 0, sizeof img);
+    img.version = PNG_IMAGE_VERSION;
+    assert_true(png_image_begin_read_from_file(&img, path));
+    assert_int_equal(img.width, 4 * 48);
+    assert_int_equal(img.height, 3 * 27);
+    png_image_free(&img);
+
+    /* a window outside the simulated time is refused */
+    o.end = 20;
+    assert_int_equal(anim_render(&g, &s.track, &o, NULL, &e), ANIM_ERR_ARG);
+    assert_non_null(strstr(e.msg, "outside"));
+    rm_rf(dir);
+    free(dir);
+    anim_synth_free(&s);
+}
+
+static void test_bench(void **state)
+{
+    (void)state;
+    if (!getenv("SHIFTLAB_BENCH")) skip();
+    anim_gears g;
+    anim_gears_default(&g);
+    anim_synth s;
+    anim_synth_upshift(&s, &g, 14, 0.001, 10, 2);
+    anim_opts o;
+    anim_opts_default(&o);
+    o.start = 9;
+    o.end = 13;
+    o.time_scale = 0.4;
+    const char *od = getenv("SHIFTLAB_BENCH_DIR");
+    char *dir = od ? strdup(od) : tmpdir();
+    o.outdir = dir;
+    anim_stats st;
+    double png_only = 0;
+    sl_err e = {0};
+    if (anim_bench(&g, &s.track, &o, &st, &png_only, &e) != ANIM_OK) fail_msg("%s", e.msg);
+    fprintf(stderr, "bench: spin scale %g, time scale %g, contact sheet %zu bytes\n",
+            st.spin_scale, st.time_scale, st.sheet_bytes);
+    if (!od) rm_rf(dir);
+    free(dir);
+    anim_synth_free(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_frame_count),
+        cmocka_unit_test(test_angles),
+        cmocka_unit_test(test_camera_pose),
+        cmocka_unit_test(test_golden_render),
+        cmocka_unit_test(test_pipeline),
+        cmocka_unit_test(test_bench),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
