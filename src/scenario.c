@@ -404,7 +404,9 @@ static void hint(const char *section, const char *key, char *buf, size_t n)
     int best = 4;
     const pdef *bd = NULL;
     for (int i = 0; i < NPARAMS; i++) {
-        int d = sl_edit_distance(key, PARAMS[i].key) + (strcmp(section, PARAMS[i].section) ? 1 : 0);
+        int d = sl_edit_distance(key, PARAMS[i].key);
+        if (strlen(key) >= 3 && strncmp(key, PARAMS[i].key, strlen(key)) == 0) d = 1; /* prefix */
+        d += strcmp(section, PARAMS[i].section) ? 1 : 0;
         if (d < best) {
             best = d;
             bd = &PARAMS[i];
@@ -787,6 +789,11 @@ scenario *sc_load(const char *path, const char *const *sets, int nsets, sl_err *
     }
     return s;
 fail:
+    if (e && strncmp(e->msg, "--set:0: ", 9) == 0) {
+        /* keys from the command line have no line: "--set key: message" */
+        memmove(e->msg + 6, e->msg + 9, strlen(e->msg + 9) + 1);
+        e->msg[5] = ' ';
+    }
     sc_free(&s);
     return NULL;
 }
