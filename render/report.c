@@ -1,0 +1,550 @@
+/*
+** report.c -- assembles the design-review report (see report.h). All text
+** from inputs goes through the template engine's escaping; only fragments the
+** tool generated itself (modal table, baseline diff) are inserted raw.
+*/
+#include "report.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <openssl/evp.h>
+
+#include "tmpl.h"
+
+char *report_templates_dir(void)
+{
+    const char *env = getenv("SHIFTLAB_TEMPLATES");
+    if (env && *env) return sl_strdup(env);
+    char exe[4096];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n > 0) {
+        exe[n] = 0;
+        char *dir = sl_dirname(exe);
+        char *t = sl_aprintf("%s/templates", dir);
+        free(dir);
+        if (access(t, R_OK) == 0) return t;
+        free(t);
+    }
+    return sl_strdup("templates");
+}
+
+static const char *fmtn(char *buf, size_t n, double v, const char *f)
+{
+    if (!isfinite(v)) snprintf(buf, n, "n/a");
+    else snprintf(buf, n, f, v);
+    return buf;
+}
+
+static int find_case(const scenario *s, const run_case_result *res, const char *id)
+{
+    for (int i = 0; i < s->ncases; i++)
+        if (strcmp(s->cases[i].id, id) == 0) return res[i].ok ? i : -1;
+    return -1;
+}
+
+/* ---- limits ---------------------------------------------------------------- */
+
+typedef struct lim {
+    const char *key;
+    const char *what;
+} lim;
+
+static const lim LIMITS[] = {
+    {"overshoot_pct", "output overshoot after the shift, % (max)"},
+    {"shift_duration_error_pct", "lock-up time error against shift.duration, % (max)"},
+    {"energy_residual_pct", "energy-ledger residual, % of motor work (max)"},
+    {"settling_time_s", "output settling time after the shift start, s (max)"},
+    {"peak_output_accel_rad_s2", "peak output acceleration, rad/s^2 (max)"},
+    {"peak_jerk_rad_s3", "peak output jerk, rad/s^3 (max)"},
+    {"clutch_energy_J", "clutch friction energy, J (max)"},
+};
+#define NLIMITS ((int)(sizeof LIMITS / sizeof LIMITS[0]))
+
+static double limit_value(const run_metrics *m, const sc_case *c, int k)
+{
+    switch (k) {
+    case 0: return m->overshoot_pct;
+    case 1: return 100 * fabs(m->shift_duration - c->P.gb.d_shift) / c->P.gb.d_shift;
+    case 2: return fabs(m->residual_pct);
+    case 3: return m->settling_time;
+    case 4: return m->peak_accel;
+    case 5: return m->peak_jerk;
+    default: return m->clutch_energy;
+    }
+}
+
+static int limit_index(const char *key)
+{
+    for (int i = 0; i < NLIMITS; i++)
+        if (strcmp(LIMITS[i].key, key) == 0) return i;
+    return -1;
+}
+
+int report_limits(const scenario *s, const run_case_result *res, int *n_fail, sl_err *e)
+{
+    int n = 0;
+    *n_fail = 0;
+    for (int i = 0; i < s->nkv; i++) {
+        const sc_kv *kv = &s->kv[i];
+        if (strcmp(kv->section, "limits") != 0) continue;
+        int k = limit_index(kv->key);
+        if (k < 0) {
+            int best = 99, bi = 0;
+            for (int j = 0; j < NLIMITS; j++) {
+                int d = sl_edit_distance(kv->key, LIMITS[j].key);
+                if (d < best) best = d, bi = j;
+            }
+            return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: limits.%s: unknown limit%s%s%s", kv->file,
+                             kv->line, kv->key, best <= 4 ? " (did you mean limits." : "",
+                             best <= 4 ? LIMITS[bi].key : "", best <= 4 ? "?)" : "");
+        }
+        char *end;
+        double lv = strtod(kv->value, &end);
+        if (end == kv->value || *end || !isfinite(lv))
+            return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: limits.%s: expected a number, got '%s'",
+                             kv->file, kv->line, kv->key, kv->value);
+        for (int c = 0; c < s->ncases; c++) {
+            n++;
+            if (!res || !res[c].ok) {
+                (*n_fail)++;
+                continue;
+            }
+            double v = limit_value(&res[c].m, &s->cases[c], k);
+            if (!(v <= lv)) (*n_fail)++;
+        }
+    }
+    return n;
+}
+
+/* ---- helpers for template data -------------------------------------------- */
+
+static void row3(tmpl_val *list, const char *name, const char *value, const char *unit)
+{
+    tmpl_val *m = tmpl_map();
+    tmpl_set_str(m, "name", name);
+    tmpl_set_str(m, "value", value);
+    tmpl_set_str(m, "unit", unit);
+    tmpl_add(list, m);
+}
+
+static void rownum(tmpl_val *list, const char *name, double v, const char *f, const char *unit)
+{
+    char b[64];
+    row3(list, name, fmtn(b, sizeof b, v, f), unit);
+}
+
+/* An image reference: the relative path, or a data URI in single-file mode. */
+static int img_src(const report_in *in, const char *rel, char **out, sl_err *e)
+{
+    if (!in->single_file) {
+        *out = sl_strdup(rel);
+        return 0;
+    }
+    char *path = sl_path_join(in->outdir, rel);
+    if (!path) return sl_seterr(e, SL_EXIT_INPUT, "%s: unsafe path", rel);
+    size_t n;
+    char *data = sl_read_file(path, 256u << 20, &n, e);
+    free(path);
+    if (!data) return -1;
+    const char *mime = strstr(rel, ".webp") ? "image/webp" : strstr(rel, ".svg") ? "image/svg+xml"
+                                                                                 : "image/png";
+    size_t enc = 4 * ((n + 2) / 3) + 1;
+    char *b64 = sl_malloc(enc);
+    EVP_EncodeBlock((unsigned char *)b64, (const unsigned char *)data, (int)n);
+    free(data);
+    *out = sl_aprintf("data:%s;base64,%s", mime, b64);
+    free(b64);
+    return 0;
+}
+
+static void study_row(tmpl_val *list, const char *q, const char *study, double ours,
+                      double ref, const char *f, const char *note)
+{
+    tmpl_val *m = tmpl_map();
+    char b[64], d[64];
+    tmpl_set_str(m, "quantity", q);
+    tmpl_set_str(m, "study", study);
+    tmpl_set_str(m, "ours", fmtn(b, sizeof b, ours, f));
+    if (isfinite(ref) && isfinite(ours) && ref != 0)
+        snprintf(d, sizeof d, "%+.1f %%", 100 * (ours - ref) / fabs(ref));
+    else if (isfinite(ref) && isfinite(ours))
+        snprintf(d, sizeof d, "%+.3g", ours - ref);
+    else
+        snprintf(d, sizeof d, "-");
+    tmpl_set_str(m, "diff", d);
+    tmpl_set_str(m, "note", note);
+    tmpl_add(list, m);
+}
+
+static void study_table(const report_in *in, tmpl_val *root)
+{
+    const scenario *s = in->s;
+    const run_case_result *r = in->res;
+    tmpl_val *L = tmpl_list();
+    int b = find_case(s, r, "baseline");
+    if (b < 0) b = find_case(s, r, "duration_2");
+    const char *na = "case not in this scenario";
+    if (b >= 0) {
+        const run_metrics *m = &r[b].m;
+        study_row(L, "low gear: sun speed (rad/s)", "628", m->steady_low[0], 628, "%.1f", "");
+        study_row(L, "low gear: P1 spin (rad/s)", "1615", fabs(m->steady_low[1]), 1615, "%.1f",
+                  "magnitude; P1 turns against the sun");
+        study_row(L, "low gear: P2 spin (rad/s)", "1785", m->steady_low[2], 1785, "%.1f", "");
+        study_row(L, "low gear: carrier (rad/s)", "0", m->steady_low[3], 0, "%.3g",
+                  "held by the one-way clutch");
+        study_row(L, "low gear: output (rad/s)", "314", m->steady_low[5], 314, "%.1f", "");
+        study_row(L, "low gear ratio", "2", m->steady_low[0] / m->steady_low[5], 2, "%.4f", "");
+        study_row(L, "high gear: output (rad/s)", "628", m->steady_high[5], 628, "%.1f", "");
+        study_row(L, "high gear ratio", "1", m->steady_high[0] / m->steady_high[5], 1, "%.4f",
+                  "");
+        study_row(L, "high gear: planet spin (rad/s)", "0",
+                  fmax(fabs(m->steady_high[1]), fabs(m->steady_high[2])), 0, "%.3g",
+                  "stick creep of the penalty clutch, T/K_f");
+        study_row(L, "2 s shift: time to lock-up (s)", "about 2", m->shift_duration, 2, "%.3f",
+                  "");
+        study_row(L, "2 s shift: overshoot (%)", "2.4 (no significant)", m->overshoot_pct, 2.4,
+                  "%.2f", "calibrated (driveline stiffness)");
+    } else {
+        study_row(L, "baseline", "-", NAN, NAN, "%g", na);
+    }
+    int c47 = find_case(s, r, "study_0.47"), c99 = find_case(s, r, "study_0.99");
+    if (c47 >= 0) {
+        study_row(L, "0.47 s shift: overshoot (%)", "10.2", r[c47].m.overshoot_pct, 10.2, "%.2f",
+                  "");
+        study_row(L, "0.47 s shift: peak output (rad/s)", "692", r[c47].m.peak_output, 692,
+                  "%.1f", "");
+    }
+    if (c99 >= 0) {
+        study_row(L, "0.99 s shift: overshoot (%)", "5.3", r[c99].m.overshoot_pct, 5.3, "%.2f", "");
+        study_row(L, "0.99 s shift: peak output (rad/s)", "661", r[c99].m.peak_output, 661,
+                  "%.1f", "");
+    }
+    const char *dn[3] = {"duration_0.5", "duration_1", "duration_2"};
+    const double dv[3] = {6.8, 4.7, 2.4};
+    const char *ds[3] = {"6.8", "4.7", "2.4"};
+    for (int k = 0; k < 3; k++) {
+        int c = find_case(s, r, dn[k]);
+        if (c < 0) continue;
+        char q[96];
+        snprintf(q, sizeof q, "%s s shift: peak fluctuation (%%)", k == 0 ? "0.5" : k == 1 ? "1" : "2");
+        study_row(L, q, ds[k], r[c].m.overshoot_pct, dv[k], "%.2f",
+                  k == 0 ? "the study's 6.8 % at 0.5 s contradicts its 10.2 % at 0.47 s; we "
+                           "match the 0.47/0.99/2 s reading"
+                         : "");
+    }
+    /* trends */
+    const char *grp[3] = {"damping", "stiffness", "inertia"};
+    const char *want[3] = {"more damping: smaller, shorter vibration",
+                           "more stiffness: smaller, shorter vibration",
+                           "less inertia: smaller, shorter vibration"};
+    for (int g = 0; g < 3; g++) {
+        char id[3][32];
+        int c[3];
+        const char *v[3] = {"0.5", "1", "2"};
+        for (int k = 0; k < 3; k++) {
+            snprintf(id[k], sizeof id[k], "%s_%s", grp[g], v[k]);
+            c[k] = find_case(s, r, id[k]);
+        }
+        if (c[0] < 0 || c[1] < 0 || c[2] < 0) continue;
+        double o0 = r[c[0]].m.overshoot_pct, o1 = r[c[1]].m.overshoot_pct,
+               o2 = r[c[2]].m.overshoot_pct;
+        int ok = g < 2 ? (o0 > o1 && o1 > o2) : (o0 < o1 && o1 < o2);
+        char ours[128];
+        snprintf(ours, sizeof ours, "%.2f / %.2f / %.2f %% (x0.5/x1/x2): %s", o0, o1, o2,
+                 ok ? "same trend" : "DIFFERENT trend");
+        tmpl_val *m = tmpl_map();
+        tmpl_set_str(m, "quantity", grp[g]);
+        tmpl_set_str(m, "study", want[g]);
+        tmpl_set_str(m, "ours", ours);
+        tmpl_set_str(m, "diff", ok ? "agrees" : "differs");
+        tmpl_set_str(m, "note", g == 1 ? "the study also says the period grows with stiffness; "
+                                         "a stiffer spring shortens it, as ours does"
+                                       : "");
+        tmpl_add(L, m);
+    }
+    tmpl_set(root, "study", L);
+}
+
+static void case_tables(const report_in *in, tmpl_val *root)
+{
+    const scenario *s = in->s;
+    tmpl_val *cases = tmpl_list(), *failed = tmpl_list(), *solver = tmpl_list();
+    int nfailed = 0;
+    for (int i = 0; i < s->ncases; i++) {
+        const sc_case *c = &s->cases[i];
+        const run_case_result *r = &in->res[i];
+        tmpl_val *m = tmpl_map();
+        tmpl_set_str(m, "id", c->id);
+        tmpl_set_bool(m, "ok", r->ok);
+        tmpl_set_str(m, "error", r->ok ? "" : r->error);
+        sl_buf ov = {0};
+        for (int k = 0; k < c->nover; k++)
+            sl_buf_printf(&ov, "%s%s = %s", k ? ", " : "", c->over_key[k], c->over_val[k]);
+        tmpl_set_str(m, "overrides", ov.data ? ov.data : "defaults");
+        sl_buf_free(&ov);
+        tmpl_val *rows = tmpl_list();
+        if (r->ok) {
+            const run_metrics *x = &r->m;
+            rownum(rows, "overshoot", x->overshoot_pct, "%.3f", "%");
+            rownum(rows, "peak output speed", x->peak_output, "%.2f", "rad/s");
+            rownum(rows, "final output speed", x->steady_high[5], "%.2f", "rad/s");
+            rownum(rows, "lock-up time", x->lockup_time, "%.3f", "s");
+            rownum(rows, "shift duration (designed)", c->P.gb.d_shift, "%.3f", "s");
+            rownum(rows, "shift duration (achieved)", x->shift_duration, "%.3f", "s");
+            rownum(rows, "torque phase", x->torque_phase_s, "%.3f", "s");
+            rownum(rows, "inertia phase", x->inertia_phase_s, "%.3f", "s");
+            rownum(rows, "settling time after shift start (±1 %)", x->settling_time, "%.3f", "s");
+            rownum(rows, "peak output acceleration", x->peak_accel, "%.1f", "rad/s²");
+            rownum(rows, "peak output jerk", x->peak_jerk, "%.4g", "rad/s³");
+            rownum(rows, "clutch friction energy", x->clutch_energy, "%.1f", "J");
+            rownum(rows, "motor work", x->W_motor, "%.1f", "J");
+            rownum(rows, "load work", x->W_load, "%.1f", "J");
+            rownum(rows, "stored energy change", x->dE_stored, "%.1f", "J");
+            for (int k = 0; k < x->ndiss; k++) {
+                char nm[64];
+                snprintf(nm, sizeof nm, "dissipated in %s", x->diss_name[k]);
+                rownum(rows, nm, x->diss[k], "%.4g", "J");
+            }
+            rownum(rows, "energy-ledger residual", x->residual_pct, "%.2e", "% of motor work");
+            tmpl_val *sv = tmpl_map();
+            tmpl_set_str(sv, "id", c->id);
+            tmpl_set_num(sv, "steps", (double)x->st.steps);
+            tmpl_set_num(sv, "rhs", (double)x->st.rhs_evals);
+            tmpl_set_num(sv, "jac", (double)x->st.jac_evals);
+            tmpl_set_num(sv, "roots", (double)x->st.root_events);
+            tmpl_set_num(sv, "restarts", (double)x->st.restarts);
+            char w[32];
+            tmpl_set_str(sv, "wall_ms", fmtn(w, sizeof w, x->st.wall_ms, "%.1f"));
+            tmpl_add(solver, sv);
+        } else {
+            tmpl_val *f = tmpl_map();
+            tmpl_set_str(f, "id", c->id);
+            tmpl_set_str(f, "error", r->error);
+            tmpl_add(failed, f);
+            nfailed++;
+        }
+        tmpl_set(m, "rows", rows);
+        tmpl_add(cases, m);
+    }
+    tmpl_set_bool(root, "has_failed", nfailed > 0);
+    tmpl_set_num(root, "n_failed", nfailed);
+    tmpl_set(root, "cases", cases);
+    tmpl_set(root, "failed", failed);
+    tmpl_set(root, "solver", solver);
+}
+
+static void gear_tables(const report_in *in, tmpl_val *root)
+{
+    const scenario *s = in->s;
+    int b = 0;
+    for (int i = 0; i < s->ncases; i++)
+        if (strcmp(s->cases[i].id, "baseline") == 0) b = i;
+    const sc_case *c = &s->cases[b];
+    const gb_params *P = &c->P.gb;
+    gb_derived D;
+    sl_err e = {0};
+    tmpl_val *g = tmpl_list(), *d = tmpl_list();
+    char v[96];
+    snprintf(v, sizeof v, "%d / %d / %d / %d", P->zs, P->zp1, P->zp2, P->zr);
+    row3(g, "teeth sun / P1 / P2 / ring", v, "");
+    rownum(g, "planet pairs", P->nplanets, "%.0f", "");
+    rownum(g, "module", P->module_mm, "%.3g", "mm");
+    rownum(g, "pressure angle", P->alpha_deg, "%.3g", "deg");
+    rownum(g, "face width", P->face_mm, "%.3g", "mm");
+    snprintf(v, sizeof v, "%.3g / %.3g / %.3g / %.3g", P->x_s, P->x_p1, P->x_p2, P->x_r);
+    row3(g, "profile shift sun / P1 / P2 / ring", v, "");
+    rownum(g, "Young's modulus", P->E_GPa, "%.4g", "GPa");
+    rownum(g, "shear modulus G = E/(2(1+nu))", P->G_GPa, "%.4g", "GPa");
+    rownum(g, "density", P->rho, "%.5g", "kg/m³");
+    tmpl_set(root, "gear", g);
+    if (gb_derive(P, &D, &e) == 0) {
+        static const char *mn[3] = {"S-P1", "P1-P2", "P2-R"};
+        for (int i = 0; i < 3; i++) {
+            char nm[96];
+            snprintf(nm, sizeof nm, "mesh %s: contact ratio εα", mn[i]);
+            rownum(d, nm, D.mesh[i].eps_alpha, "%.4f", "");
+            snprintf(nm, sizeof nm, "mesh %s: c'th / c' / cγα (ISO 6336-1 B)", mn[i]);
+            snprintf(v, sizeof v, "%.3f / %.3f / %.3f", D.mesh[i].cth, D.mesh[i].cp,
+                     D.mesh[i].cga);
+            row3(d, nm, v, "N/(mm·µm)");
+            snprintf(nm, sizeof nm, "mesh %s: stiffness, one pair / lumped", mn[i]);
+            snprintf(v, sizeof v, "%.4g / %.4g", D.mesh[i].k_lin, D.k_mesh[i]);
+            row3(d, nm, v, "N/m");
+            snprintf(nm, sizeof nm, "mesh %s: torsional stiffness k·rb² at the first gear", mn[i]);
+            rownum(d, nm, D.k_tors_sun[i], "%.4g", "N·m/rad");
+            snprintf(nm, sizeof nm, "mesh %s: damping (lumped)", mn[i]);
+            rownum(d, nm, D.c_mesh[i], "%.4g", "N·s/m");
+        }
+        rownum(d, "internal mesh clearance beyond T1", D.mesh[2].clearance_mm, "%.3f", "mm");
+        snprintf(v, sizeof v, "%.2f / %.2f / %.2f", 1e3 * D.a1, 1e3 * D.a2, 1e3 * D.a3);
+        row3(d, "centre distances a1 / a2 / a3", v, "mm");
+        rownum(d, "angle P1-axis-P2", D.triangle_deg, "%.2f", "deg");
+        snprintf(v, sizeof v, "%.2f / %.2f / %.2f / %.2f", 1e3 * D.rb_s, 1e3 * D.rb_p1,
+                 1e3 * D.rb_p2, 1e3 * D.rb_r);
+        row3(d, "base radii sun / P1 / P2 / ring", v, "mm");
+        rownum(d, "inertia sun", D.J_s, "%.4g", "kg·m²");
+        rownum(d, "inertia P1 (all planets, lumped)", D.J_p1, "%.4g", "kg·m²");
+        rownum(d, "inertia P2 (all planets, lumped)", D.J_p2, "%.4g", "kg·m²");
+        rownum(d, "inertia carrier (with planet orbit masses)", D.J_c, "%.4g", "kg·m²");
+        rownum(d, "inertia ring", D.J_r, "%.4g", "kg·m²");
+        rownum(d, "inertia output/load", D.J_o, "%.4g", "kg·m²");
+        rownum(d, "effective inertia on the ring during the shift", D.J_eff_ring, "%.4g",
+               "kg·m²");
+        rownum(d, "input shaft stiffness GJ/L", D.k_in_shaft, "%.4g", "N·m/rad");
+        rownum(d, "output shaft stiffness GJ/L", D.k_out_shaft, "%.4g", "N·m/rad");
+        rownum(d, "output shaft + driveline in series", D.k_out, "%.4g", "N·m/rad");
+        rownum(d, "shuffle mode (closed form, high gear)", D.shuffle_hz, "%.3f", "Hz");
+        rownum(d, "clutch capacity held in the inertia phase", D.T_hold, "%.1f", "N·m");
+    }
+    tmpl_set(root, "derived", d);
+    /* state-space summary from the compiled model */
+    gb_model *M = sl_calloc(1, sizeof *M);
+    tmpl_val *st = tmpl_list();
+    if (gb_build(P, M, &e) == 0) {
+        for (int i = 0; i < bg_nstates(M->prog); i++)
+            row3(st, bg_state_name(M->prog, i), bg_state_unit(M->prog, i), "");
+        tmpl_set_num(root, "nstates", bg_nstates(M->prog));
+        sl_buf cb = {0};
+        bg_describe(M->prog, &cb);
+        tmpl_set_str(root, "causality", cb.data ? cb.data : "");
+        sl_buf_free(&cb);
+        gb_free(M);
+    } else {
+        tmpl_set_num(root, "nstates", 0);
+        tmpl_set_str(root, "causality", e.msg);
+    }
+    free(M);
+    tmpl_set(root, "states", st);
+}
+
+static void limits_table(const report_in *in, tmpl_val *root)
+{
+    const scenario *s = in->s;
+    tmpl_val *L = tmpl_list();
+    int any = 0, fails = 0;
+    for (int i = 0; i < s->nkv; i++) {
+        const sc_kv *kv = &s->kv[i];
+        if (strcmp(kv->section, "limits") != 0) continue;
+        int k = limit_index(kv->key);
+        if (k < 0) continue;
+        double lv = strtod(kv->value, NULL);
+        for (int c = 0; c < s->ncases; c++) {
+            tmpl_val *m = tmpl_map();
+            char b[64];
+            any = 1;
+            tmpl_set_str(m, "case", s->cases[c].id);
+            tmpl_set_str(m, "what", LIMITS[k].what);
+            tmpl_set_str(m, "limit", kv->value);
+            int pass = 0;
+            if (in->res[c].ok) {
+                double v = limit_value(&in->res[c].m, &s->cases[c], k);
+                tmpl_set_str(m, "value", fmtn(b, sizeof b, v, "%.4g"));
+                pass = v <= lv;
+            } else {
+                tmpl_set_str(m, "value", "case failed");
+            }
+            if (!pass) fails++;
+            tmpl_set_bool(m, "pass", pass);
+            tmpl_add(L, m);
+        }
+    }
+    tmpl_set(root, "limits", L);
+    tmpl_set_bool(root, "has_limits", any);
+    tmpl_set_num(root, "limit_fails", fails);
+    tmpl_set_bool(root, "limits_pass", fails == 0);
+}
+
+int report_write(const report_in *in, sl_err *e)
+{
+    const scenario *s = in->s;
+    tmpl_val *root = tmpl_map();
+    int rc = -1;
+    const char *title = sc_get(s, "report", "title", NULL);
+    tmpl_set_str(root, "title", title ? title : s->name);
+    tmpl_set_str(root, "scenario_name", s->name);
+    tmpl_set_str(root, "scenario_path", s->path);
+    const char *desc = sc_get(s, "scenario", "description", NULL);
+    tmpl_set_str(root, "description", desc ? desc : "");
+    tmpl_set_str(root, "hash", s->hash);
+    tmpl_set_str(root, "command", in->cmdline ? in->cmdline : "");
+    tmpl_set_str(root, "version", SL_VERSION);
+    time_t now = time(NULL);
+    const char *sde = getenv("SOURCE_DATE_EPOCH");
+    if (sde && *sde) now = (time_t)strtoll(sde, NULL, 10);
+    struct tm tmv;
+    gmtime_r(&now, &tmv);
+    char date[64];
+    strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", &tmv);
+    tmpl_set_str(root, "date", date);
+    tmpl_set_num(root, "ncases", s->ncases);
+    limits_table(in, root);
+    study_table(in, root);
+    /* figures */
+    tmpl_val *F = tmpl_list();
+    for (int i = 0; i < in->nfigs; i++) {
+        tmpl_val *m = tmpl_map();
+        char *src = NULL;
+        if (img_src(in, in->figs[i].file, &src, e) != 0) {
+            tmpl_free(&m);
+            goto out;
+        }
+        tmpl_set_str(m, "src", src);
+        free(src);
+        tmpl_set_str(m, "file", in->figs[i].file);
+        tmpl_set_str(m, "svg", in->figs[i].svg);
+        tmpl_set_bool(m, "has_svg", in->figs[i].svg[0] != 0 && !in->single_file);
+        tmpl_set_str(m, "title", in->figs[i].title);
+        tmpl_set_str(m, "caption", in->figs[i].caption);
+        tmpl_set_str(m, "name", in->figs[i].name);
+        tmpl_add(F, m);
+    }
+    tmpl_set(root, "figures", F);
+    tmpl_set_bool(root, "has_figures", in->nfigs > 0);
+    /* animation */
+    tmpl_set_bool(root, "has_anim", in->anim_webp != NULL);
+    if (in->anim_webp) {
+        char *a = NULL, *b = NULL;
+        if (img_src(in, in->anim_webp, &a, e) != 0) goto out;
+        if (in->anim_sheet && img_src(in, in->anim_sheet, &b, e) != 0) {
+            free(a);
+            goto out;
+        }
+        tmpl_set_str(root, "anim_webp", a);
+        tmpl_set_str(root, "anim_sheet", b ? b : "");
+        tmpl_set_bool(root, "has_sheet", b != NULL);
+        free(a);
+        free(b);
+    }
+    tmpl_set_str(root, "anim_note", in->anim_note ? in->anim_note : "");
+    case_tables(in, root);
+    gear_tables(in, root);
+    tmpl_set_bool(root, "has_modal", in->modal_html != NULL);
+    tmpl_set_str(root, "modal_html", in->modal_html ? in->modal_html : "");
+    tmpl_set_bool(root, "has_baseline", in->baseline_html != NULL);
+    tmpl_set_str(root, "baseline_html", in->baseline_html ? in->baseline_html : "");
+    /* stylesheet inline, so the page is one file plus its images */
+    {
+        char *cssp = sl_aprintf("%s/report.css", in->templates);
+        char *css = sl_read_file(cssp, 1 << 20, NULL, e);
+        free(cssp);
+        if (!css) goto out;
+        tmpl_set_str(root, "css", css);
+        free(css);
+    }
+    sl_buf html = {0};
+    if (tmpl_render_file(in->templates, "report.html", root, &html, e) != 0) {
+        sl_buf_free(&html);
+        goto out;
+    }
+    char *ip = sl_aprintf("%s/index.html", in->outdir);
+    rc = sl_write_file_atomic(ip, html.data, html.len, e);
+    free(ip);
+    sl_buf_free(&html);
+out:
+    tmpl_free(&root);
+    return rc;
+}

@@ -1,0 +1,49 @@
+/*
+** report.h -- the HTML design-review report: collects the run's results,
+** the study comparison, the declared limits, figures, animation, gear data,
+** state-space and solver summaries into templates/report.html, and writes
+** DIR/index.html last (temporary name, rename), so a report that looks
+** complete is complete.
+*/
+#ifndef SL_REPORT_H
+#define SL_REPORT_H
+
+#include "run.h"
+
+typedef struct report_fig {
+    char file[96];        /* relative to DIR, e.g. figures/fig08.png */
+    char svg[96];         /* relative, may be empty */
+    char title[256];
+    char caption[1024];
+    char name[72];
+} report_fig;
+
+typedef struct report_in {
+    const scenario *s;
+    const run_case_result *res;
+    const char *outdir;
+    const char *cmdline;
+    const char *templates;        /* directory of report.html / report.css */
+    const report_fig *figs;
+    int nfigs;
+    const char *anim_webp;        /* relative paths, NULL when absent */
+    const char *anim_sheet;
+    const char *anim_note;        /* what the viewer sees / why absent */
+    const char *extra_html;       /* raw fragments (modal table, baseline diff) */
+    const char *modal_html;
+    const char *baseline_html;
+    int single_file;
+} report_in;
+
+/* Evaluates [limits] against every case: fills *n_fail; returns the number of
+** checks, or -1 with e on an unknown limit key (file:line). */
+int report_limits(const scenario *s, const run_case_result *res, int *n_fail, sl_err *e);
+
+/* Renders and writes DIR/index.html. Returns 0 or -1 with e. */
+int report_write(const report_in *in, sl_err *e);
+
+/* Directory holding the templates: $SHIFTLAB_TEMPLATES, else templates/
+** beside the executable, else ./templates. Caller frees. */
+char *report_templates_dir(void);
+
+#endif
