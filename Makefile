@@ -72,7 +72,10 @@ report: all
 	./$(BIN) report scenarios/paper.ini -o out/paper
 	@echo "report: out/paper/index.html"
 
-bench: all
+$(BUILD)/bench_core: bench/bench_core.c $(LIB_A)
+	$(CC) $(ALL_CFLAGS) -o $@ $< $(LIB_A) $(LIBS)
+
+bench: all $(BUILD)/bench_core
 	@sh bench/run.sh
 
 clean:

@@ -107,6 +107,11 @@ struct bg_prog {
     double *xd;       /* scratch state derivative */
     double *fdot;     /* scratch inertia accelerations */
     double zscratch[64];
+    /* last evaluation: CVODE evaluates the roots, the quadratures and the
+    ** output at the same (t, x) as a step's final RHS; reuse it */
+    int cache_ok;
+    double cache_t;
+    double *cache_x, *cache_xd;
 };
 
 /* ------------------------------------------------------------------------ */
@@ -525,6 +530,8 @@ void bg_prog_free(bg_prog **pp)
     free(p->lawval);
     free(p->xd);
     free(p->fdot);
+    free(p->cache_x);
+    free(p->cache_xd);
     free(p);
     *pp = NULL;
 }
@@ -997,6 +1004,8 @@ bg_prog *bg_compile(bg_graph *g, sl_err *e)
     p->lawval = sl_calloc((size_t)nlaw + 1, sizeof(double));
     p->xd = sl_calloc((size_t)p->nx + 1, sizeof(double));
     p->fdot = sl_calloc((size_t)nI + 1, sizeof(double));
+    p->cache_x = sl_calloc((size_t)p->nx + 1, sizeof(double));
+    p->cache_xd = sl_calloc((size_t)p->nx + 1, sizeof(double));
     /* initial momenta from initial speeds */
     for (int k = 0; k < nI; k++) {
         double acc = 0;
@@ -1097,6 +1106,12 @@ static void run_ops(bg_prog *p, double t, const double *x, double *xdot, const d
 
 void bg_rhs(bg_prog *p, double t, const double *x, double *xdot)
 {
+    int nx = p->nx;
+    size_t nb = sizeof(double) * (size_t)nx;
+    if (p->cache_ok && t == p->cache_t && memcmp(x, p->cache_x, nb) == 0) {
+        if (xdot != p->cache_xd) memcpy(xdot, p->cache_xd, nb);
+        return;
+    }
     int nI = p->nI;
     if (p->minv) {
         for (int k = 0; k < nI; k++) {
@@ -1112,6 +1127,11 @@ void bg_rhs(bg_prog *p, double t, const double *x, double *xdot)
     run_ops(p, t, x, xdot, NULL, NULL, NULL);
     int ns = p->nI + p->nC;
     for (int i = 0; i < ns; i++) xdot[i] = p->dsg[i] * p->v[p->dvar[i]];
+    /* law states: laws without states leave their slots untouched */
+    p->cache_ok = p->nD == 0;
+    p->cache_t = t;
+    memcpy(p->cache_x, x, nb);
+    memcpy(p->cache_xd, xdot, nb);
 }
 
 void bg_eval_all(bg_prog *p, double t, const double *x)
@@ -1147,12 +1167,14 @@ void bg_roots(bg_prog *p, double t, const double *x, double *gout)
 
 int bg_events(bg_prog *p, double t, const double *x)
 {
+    p->cache_ok = 0;
     bg_rhs(p, t, x, p->xd);
     int changed = 0;
     for (int l = 0; l < p->nlaw; l++) {
         bg_law *L = p->g->nodes[p->lawnode[l]].law;
         if (L->cls->event) changed += L->cls->event(L, t, p->lawval[l], x + p->lawz[l]);
     }
+    p->cache_ok = 0; /* modes may have changed */
     return changed;
 }
 

@@ -6,7 +6,7 @@
 **   stuck:    g0 = kf*w - limit_fwd, g1 = kf*w + limit_bwd (one-way: constant)
 **   slipping: g0 = g1 = w
 **   free:     g0 = g1 = w
-**   always:   g2 = u(t)       (engagement/disengagement of a smooth schedule)
+**   always:   g2 = u(t) for a sine schedule (others switch at breakpoints)
 ** The right-hand side is smooth between these roots; the event callback is
 ** the only place the mode changes.
 */
@@ -106,7 +106,10 @@ static void friction_roots(const bg_law *L, double t, double w, const double *z,
         g[0] = w;
         g[1] = w;
     }
-    g[2] = M->u ? u : 1.0;
+    /* Piecewise schedules (step, ramp, table, pulse) change sign at their
+    ** breakpoints, where the simulator calls the event callback anyway; a
+    ** root there would coincide with the stop time. Only smooth ones need it. */
+    g[2] = (M->u && M->u->type == SIG_SINE) ? u : 1.0;
 }
 
 static void log_event(law_msl *M, double t, int from, int to)
@@ -124,8 +127,7 @@ static int friction_event(bg_law *L, double t, double w, const double *z)
     (void)z;
     law_msl *M = (law_msl *)L;
     int old = L->mode;
-    double u = u_at(M, t);
-    if (!(u > 0)) u = u_at(M, t + U_PROBE * (1 + fabs(t)));
+    double u = u_at(M, t + U_PROBE * (1 + fabs(t))); /* right limit */
     int free_;
     double fn = normal_force(M, u, &free_), lf, lb;
     limits(M, fn, free_, &lf, &lb);

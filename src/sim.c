@@ -175,8 +175,9 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
             if (tk > t + 1e-12 * (1 + fabs(t))) break;
             if (tk > t) tk = t;
             CVodeGetDky(mem, tk, 0, yi);
-            if (nq) CVodeGetQuadDky(mem, tk, 0, qi);
-            if (out(octx, p, tk, N_VGetArrayPointer(yi), nq ? N_VGetArrayPointer(qi) : NULL) != 0)
+            int lastpt = k == nout && nq;
+            if (lastpt) CVodeGetQuadDky(mem, tk, 0, qi);
+            if (out(octx, p, tk, N_VGetArrayPointer(yi), lastpt ? N_VGetArrayPointer(qi) : NULL) != 0)
                 goto cb_fail;
             k++;
         }
@@ -213,8 +214,9 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
     while (k <= nout) {
         double tk = fmin(o->t0 + (double)k * o->dt_out, t);
         CVodeGetDky(mem, tk, 0, yi);
-        if (nq) CVodeGetQuadDky(mem, tk, 0, qi);
-        if (out(octx, p, tk, N_VGetArrayPointer(yi), nq ? N_VGetArrayPointer(qi) : NULL) != 0)
+        int lastpt = k == nout && nq;
+        if (lastpt) CVodeGetQuadDky(mem, tk, 0, qi);
+        if (out(octx, p, tk, N_VGetArrayPointer(yi), lastpt ? N_VGetArrayPointer(qi) : NULL) != 0)
             goto cb_fail;
         k++;
     }

@@ -31,8 +31,10 @@ typedef struct sim_stats {
     double t_reached;      /* last time reached (the failure time on failure) */
 } sim_stats;
 
-/* Output callback: called for each grid time with the interpolated state and
-** the quadratures (NULL if none). Return non-zero to stop (error in e). */
+/* Output callback: called for each grid time with the interpolated state;
+** q holds the quadratures at the last grid point only (NULL elsewhere and
+** when there are none: interpolating them at every point costs ~10 % of a
+** run). Return non-zero to stop. */
 typedef int (*sim_out_fn)(void *ctx, bg_prog *p, double t, const double *x, const double *q);
 
 /* Runs from opts->t0 to opts->t_end starting at x0 (nstates values). Returns 0,

@@ -1,0 +1,68 @@
+/*
+** bench_core.c -- times the simulation core in-process: the baseline case and
+** the whole paper campaign, solve only (no files), CPU and wall time, median
+** of N runs. Prints one JSON object on stdout.
+*/
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "run.h"
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static int solve_all(const scenario *s, int only_first)
+{
+    for (int i = 0; i < (only_first ? 1 : s->ncases); i++) {
+        run_metrics m;
+        sl_err e = {0};
+        if (run_case_mem(&s->cases[i], &m, NULL, NULL, &e) != 0) {
+            fprintf(stderr, "bench: %s\n", e.msg);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *base = argc > 1 ? argv[1] : "scenarios/baseline.ini";
+    const char *paper = argc > 2 ? argv[2] : "scenarios/paper.ini";
+    int reps = argc > 3 ? atoi(argv[3]) : 7;
+    sl_err e = {0};
+    scenario *sb = sc_load(base, NULL, 0, &e), *sp = sc_load(paper, NULL, 0, &e);
+    if (!sb || !sp) {
+        fprintf(stderr, "bench: %s\n", e.msg);
+        return 2;
+    }
+    double bc[64], bw[64], pc[64], pw[64];
+    if (reps > 64) reps = 64;
+    for (int r = 0; r < reps; r++) {
+        double c0 = sl_cpu_time(), w0 = sl_wall_time();
+        if (solve_all(sb, 1)) return 3;
+        bc[r] = sl_cpu_time() - c0;
+        bw[r] = sl_wall_time() - w0;
+        c0 = sl_cpu_time();
+        w0 = sl_wall_time();
+        if (solve_all(sp, 0)) return 3;
+        pc[r] = sl_cpu_time() - c0;
+        pw[r] = sl_wall_time() - w0;
+    }
+    printf("{\"baseline_cpu_ms\": %.3f, \"baseline_wall_ms\": %.3f, \"campaign_cases\": %d, "
+           "\"campaign_cpu_s\": %.4f, \"campaign_wall_s\": %.4f, \"runs\": %d}\n",
+           1e3 * median(bc, reps), 1e3 * median(bw, reps), sp->ncases, median(pc, reps),
+           median(pw, reps), reps);
+    sc_free(&sb);
+    sc_free(&sp);
+    return 0;
+}
