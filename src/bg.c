@@ -1302,3 +1302,55 @@ void bg_state_atol(const bg_prog *p, double atol_flow, double atol_effort, doubl
         }
     }
 }
+
+/* ---- introspection ------------------------------------------------------ */
+
+int bg_nops(const bg_prog *p) { return p->nops; }
+
+void bg_op(const bg_prog *p, int i, bg_opinfo *o)
+{
+    const op *x = &p->ops[i];
+    static const int map[] = {BG_OP_LIN,    BG_OP_IFLOW,  BG_OP_CEFF,  BG_OP_CLAW,  BG_OP_SRC,
+                              BG_OP_RLIN_E, BG_OP_RLIN_F, BG_OP_RLAW,  BG_OP_TFMOD, BG_OP_DSLOT};
+    memset(o, 0, sizeof *o);
+    o->kind = map[x->type];
+    o->dst = x->dst;
+    o->a = x->a;
+    o->n = x->n;
+    o->sgn = x->sgn;
+    o->pw = x->pw;
+    o->node = x->node;
+    o->c = x->c;
+    o->src = p->lsrc + x->off;
+    o->coef = p->lc + x->off;
+    if (x->type == OP_RLAW || x->type == OP_CLAW) {
+        o->law_index = x->li;
+        o->law_state = p->lawz[x->li];
+    }
+}
+
+void bg_deriv(const bg_prog *p, int i, int *var, int *sgn)
+{
+    *var = p->dvar[i];
+    *sgn = p->dsg[i];
+}
+
+const double *bg_mass_inverse(const bg_prog *p) { return p->minv; }
+const double *bg_inv_inertia(const bg_prog *p) { return p->invI; }
+int bg_ncompliances(const bg_prog *p) { return p->nC; }
+int bg_nlaws(const bg_prog *p) { return p->nlaw; }
+
+const bg_law *bg_law_at(const bg_prog *p, int li, int *nodeid, int *zi)
+{
+    if (nodeid) *nodeid = p->lawnode[li];
+    if (zi) *zi = p->lawz[li];
+    return p->g->nodes[p->lawnode[li]].law;
+}
+
+int bg_node_signal(const bg_graph *g, int id, bg_signal *out)
+{
+    const node *n = &g->nodes[id];
+    if (!n->has_sig) return 0;
+    *out = n->sig;
+    return 1;
+}

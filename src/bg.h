@@ -168,4 +168,43 @@ int bg_n_inertia(const bg_prog *p);
 ** states by their zscale. */
 void bg_state_atol(const bg_prog *p, double atol_flow, double atol_effort, double *atol);
 
+
+/* --- introspection, for code generation (export to Octave/Python) --------
+** The program is a flat list of ops over the bond variables v[2b] (effort)
+** and v[2b+1] (flow), evaluated in order; then xdot[i] = sgn*v[var] for the
+** momenta and displacements (bg_deriv), while law states get their
+** derivatives from the law's eval. */
+enum {
+    BG_OP_LIN,     /* v[dst] = sum coef[k]*v[src[k]] */
+    BG_OP_IFLOW,   /* v[dst] = sgn * f_a, f = Minv*x[0..nI) (or x/I when Minv is NULL) */
+    BG_OP_CEFF,    /* v[dst] = sgn * c * x[a] */
+    BG_OP_CLAW,    /* v[dst] = sgn * law(x[a]) (C law) */
+    BG_OP_SRC,     /* v[dst] = signal(t) if the node has one, else c */
+    BG_OP_RLIN_E,  /* v[dst] = c * v[a] */
+    BG_OP_RLIN_F,  /* v[dst] = v[a] / c */
+    BG_OP_RLAW,    /* v[dst] = sgn * law(t, sgn*v[a], z) (R law; z = x[law_state..]) */
+    BG_OP_TFMOD,   /* v[dst] = m(t)^pw * v[a] */
+    BG_OP_DSLOT,   /* v[dst] = sgn * effort of an eliminated inertia (0 inside the RHS) */
+};
+typedef struct bg_opinfo {
+    int kind, dst, a, n, sgn, pw, node;
+    const int *src;
+    const double *coef;
+    double c;
+    int law_index, law_state;   /* for law ops */
+} bg_opinfo;
+int bg_nops(const bg_prog *p);
+void bg_op(const bg_prog *p, int i, bg_opinfo *out);
+/* For state i < nI + nC: xdot[i] = *sgn * v[*var]. */
+void bg_deriv(const bg_prog *p, int i, int *var, int *sgn);
+/* Inverse mass matrix (nI x nI, row-major) or NULL when diagonal; 1/I. */
+const double *bg_mass_inverse(const bg_prog *p);
+const double *bg_inv_inertia(const bg_prog *p);
+int bg_ncompliances(const bg_prog *p);
+int bg_nlaws(const bg_prog *p);
+/* Law li: its object, node and first state index. */
+const bg_law *bg_law_at(const bg_prog *p, int li, int *node, int *zi);
+/* A node's signal (Se, Sf, TF, GY); returns 0 when it has none. */
+int bg_node_signal(const bg_graph *g, int node, bg_signal *out);
+
 #endif
