@@ -78,6 +78,28 @@ $(BUILD)/bench_core: bench/bench_core.c $(LIB_A)
 bench: all $(BUILD)/bench_core
 	@sh bench/run.sh
 
+# libFuzzer targets (clang): make fuzz FUZZ_SECONDS=600 [FUZZ_TARGETS="scenario csv"]
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS ?= scenario csv tmpl
+FUZZ_CC ?= clang
+FUZZ_FLAGS = -g -O1 -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer
+fuzz: deps
+	@command -v $(FUZZ_CC) >/dev/null || { echo "fuzz: needs clang (apt-get install clang)"; exit 1; }
+	@mkdir -p build-fuzz
+	@for t in $(FUZZ_TARGETS); do \
+	  $(FUZZ_CC) -std=c11 -D_GNU_SOURCE $(FUZZ_FLAGS) -Isrc -Irender -Itests $(PKG_CFLAGS) \
+	    -DFUZZ_TARGET=fuzz_$$t tests/fuzz/libfuzzer_main.c tests/fuzz/targets.c \
+	    $(CORE_SRC) $(RENDER_SRC) -o build-fuzz/fuzz_$$t $(LIBS) || exit 1; \
+	  mkdir -p build-fuzz/corpus_$$t; \
+	  echo "fuzz: $$t for $(FUZZ_SECONDS) s"; \
+	  build-fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -timeout=10 \
+	    -artifact_prefix=build-fuzz/crash_$$t- build-fuzz/corpus_$$t tests/fuzz/corpus/$$t \
+	    2>&1 | tail -3 || exit 1; \
+	done
+
+golden: all
+	sh scripts/golden.sh
+
 clean:
 	rm -rf build build-asan build-fuzz $(BIN)
 

@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "compare.h"
 #include "report.h"
 #include "run.h"
 
@@ -99,6 +100,5 @@ int cli_animate(cli_args *a)
 
 int cli_compare(cli_args *a)
 {
-    fprintf(stderr, "shiftlab: compare: not built yet\n");
-    return SL_EXIT_INPUT;
+    return cli_compare_main(a->npos, a->pos, a->out, a->tols, a->ntols, a->quiet);
 }

@@ -324,12 +324,22 @@ static void drop_overridden(scenario *s, int from)
     s->nkv = w;
 }
 
+static int parse_text(scenario *s, const char *path, char *text, size_t len, int depth,
+                      int allow_base, sl_err *e);
+
 static int parse_file(scenario *s, const char *path, int depth, sl_err *e)
 {
     if (depth > 8) return sl_seterr(e, SL_EXIT_INPUT, "%s: base chain deeper than 8", path);
     size_t len;
     char *text = sl_read_file(path, 4u << 20, &len, e);
     if (!text) return -1;
+    return parse_text(s, path, text, len, depth, 1, e);
+}
+
+/* Parses text (takes ownership) as the scenario file `path`. */
+static int parse_text(scenario *s, const char *path, char *text, size_t len, int depth,
+                      int allow_base, sl_err *e)
+{
     if (len == 0) {
         free(text);
         return sl_seterr(e, SL_EXIT_INPUT, "%s:1: empty scenario file", path);
@@ -363,6 +373,9 @@ static int parse_file(scenario *s, const char *path, int depth, sl_err *e)
     /* base = FILE in the preamble */
     for (int i = start; i < s->nkv; i++) {
         if (s->kv[i].section[0] == 0 && strcmp(s->kv[i].key, "base") == 0) {
+            if (!allow_base)
+                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: base: not allowed here", path,
+                                 s->kv[i].line);
             char *dir = sl_dirname(path);
             char *bp = s->kv[i].value[0] == '/' ? sl_strdup(s->kv[i].value)
                                                  : sl_aprintf("%s/%s", dir, s->kv[i].value);
@@ -480,7 +493,7 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
                         sl_err *e)
 {
     swept sw[16];
-    int nsw = 0;
+    int nsw = 0, rc = 0;
     sc_params P = *base;
     char why[300];
     /* collect this group's overrides */
@@ -496,8 +509,8 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
         if (in_group) {
             const char *dot = strrchr(kv->key, '.');
             if (!dot) {
-                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: keys in a case section are "
-                                 "section.key", kv->file, kv->line, kv->section, kv->key);
+                { rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: keys in a case section are "
+                                 "section.key", kv->file, kv->line, kv->section, kv->key); goto out_rc; }
             }
             snprintf(sec, sizeof sec, "%.*s", (int)(dot - kv->key), kv->key);
             snprintf(key, sizeof key, "%s", dot + 1);
@@ -505,8 +518,8 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
             if (!d) {
                 char h[128];
                 hint(sec, key, h, sizeof h);
-                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: unknown key%s", kv->file,
-                                 kv->line, kv->section, kv->key, h);
+                { rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: unknown key%s", kv->file,
+                                 kv->line, kv->section, kv->key, h); goto out_rc; }
             }
         } else {
             d = find_param(kv->section, kv->key);
@@ -526,8 +539,8 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
                 break;
             }
         if (strchr(kv->value, ',')) {
-            if (nsw >= 16) return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: more than 16 swept keys",
-                                            kv->file, kv->line);
+            if (nsw >= 16) { rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: more than 16 swept keys",
+                                            kv->file, kv->line); goto out_rc; }
             swept *w = &sw[nsw++];
             w->d = d;
             w->kv = kv;
@@ -536,17 +549,16 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
             for (int k = 0; k < w->n; k++) {
                 sc_params tmp = P;
                 if (set_value(d, &tmp, w->items[k], why, sizeof why) != 0) {
-                    int rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: %s", kv->file, kv->line,
+                    rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: %s", kv->file, kv->line,
                                        d->section, d->key, why);
-                    for (int q = 0; q < nsw; q++) free(sw[q].buf);
-                    return rc;
+                    goto out_rc;
                 }
             }
         } else {
             if (set_value(d, &P, kv->value, why, sizeof why) != 0) {
-                for (int q = 0; q < nsw; q++) free(sw[q].buf);
-                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: %s", kv->file, kv->line,
+                rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: %s", kv->file, kv->line,
                                  d->section, d->key, why);
+                goto out_rc;
             }
             if (in_group && nov < 16) {
                 ok[nov] = kv->key;
@@ -561,13 +573,12 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
     int cap = P.sim.max_cases;
     if (total + s->ncases > cap) {
         const sc_kv *kv = nsw ? sw[0].kv : NULL;
-        int rc = sl_seterr(e, SL_EXIT_INPUT,
+        rc = sl_seterr(e, SL_EXIT_INPUT,
                            "%s:%d: %s: the scenario expands to %ld cases, above sim.max_cases = "
                            "%d (raise sim.max_cases)",
                            kv ? kv->file : s->path, kv ? kv->line : 0,
                            kv ? kv->key : "sweep", total + s->ncases, cap);
-        for (int q = 0; q < nsw; q++) free(sw[q].buf);
-        return rc;
+        goto out_rc;
     }
     int idx[16] = {0};
     for (long c = 0; c < total; c++) {
@@ -599,8 +610,9 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
             idx[k] = 0;
         }
     }
+out_rc:
     for (int q = 0; q < nsw; q++) free(sw[q].buf);
-    return 0;
+    return rc;
 }
 
 /* Cross-key checks of one case; messages point at the key's line. */
@@ -654,11 +666,37 @@ static int cmp_str(const void *a, const void *b)
     return strcmp(*(char *const *)a, *(char *const *)b);
 }
 
+static scenario *finish(scenario *s, const char *path, const char *const *sets, int nsets,
+                        sl_err *e);
+
 scenario *sc_load(const char *path, const char *const *sets, int nsets, sl_err *e)
 {
     scenario *s = sl_calloc(1, sizeof *s);
     s->path = sl_strdup(path);
-    if (parse_file(s, path, 0, e) != 0) goto fail;
+    if (parse_file(s, path, 0, e) != 0) {
+        sc_free(&s);
+        return NULL;
+    }
+    return finish(s, path, sets, nsets, e);
+}
+
+scenario *sc_load_mem(const char *name, const char *text, size_t len, sl_err *e)
+{
+    scenario *s = sl_calloc(1, sizeof *s);
+    s->path = sl_strdup(name);
+    char *copy = sl_malloc(len + 1);
+    memcpy(copy, text, len);
+    copy[len] = 0;
+    if (parse_text(s, name, copy, len, 0, 0, e) != 0) {
+        sc_free(&s);
+        return NULL;
+    }
+    return finish(s, name, NULL, 0, e);
+}
+
+static scenario *finish(scenario *s, const char *path, const char *const *sets, int nsets,
+                        sl_err *e)
+{
     /* --set overrides */
     for (int i = 0; i < nsets; i++) {
         const char *eq = strchr(sets[i], '=');

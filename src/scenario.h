@@ -56,6 +56,8 @@ typedef struct scenario {
 ** NULL with e (code SL_EXIT_INPUT, message "file:line: section.key: ...").
 ** The caller frees with sc_free. */
 scenario *sc_load(const char *path, const char *const *sets, int nsets, sl_err *e);
+/* Same from memory (for fuzzing): `base =` is refused. */
+scenario *sc_load_mem(const char *name, const char *text, size_t len, sl_err *e);
 void sc_free(scenario **s);
 
 /* Raw value of section.key (last definition), or NULL; *kv gets its record. */
