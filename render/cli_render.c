@@ -67,11 +67,45 @@ int cli_report(cli_args *a)
     in.templates = tdir;
     in.single_file = a->single_file;
     in.anim_note = "The animation was not rendered.";
+    /* changed since the baseline */
+    sl_buf bhtml = {0};
+    int base_diff = 0;
+    if (a->baseline) {
+        cmp_opts co;
+        cmp_opts_init(&co);
+        char *dd = sl_aprintf("%s/baseline_diff", out);
+        co.diff_dir = dd;
+        co.quiet = 1;
+        co.tols = a->tols;
+        co.ntols = a->ntols;
+        cmp_result cr;
+        memset(&cr, 0, sizeof cr);
+        sl_err ce = {0};
+        if (cmp_run(a->baseline, out, &co, &cr, &ce) != 0) {
+            fprintf(stderr, "shiftlab: --baseline: %s\n", ce.msg);
+            free(dd);
+            sl_buf_free(&bhtml);
+            code = SL_EXIT_INPUT;
+            goto done;
+        }
+        cmp_summary_html(&cr, "baseline_diff", &bhtml);
+        base_diff = cr.ndiff > 0;
+        cmp_result_free(&cr);
+        free(dd);
+        in.baseline_html = bhtml.data ? bhtml.data : "";
+    }
     sl_err re = {0};
     if (report_write(&in, &re) != 0) {
+        sl_buf_free(&bhtml);
         fprintf(stderr, "shiftlab: report: %s\n", re.msg);
         code = re.code ? re.code : SL_EXIT_INPUT;
         goto done;
+    }
+    sl_buf_free(&bhtml);
+    if (base_diff && code == SL_EXIT_OK) {
+        fprintf(stderr, "shiftlab: results differ from the baseline %s (see the report)\n",
+                a->baseline);
+        code = SL_EXIT_DIFF;
     }
     report_limits(s, res, &nfail, &e);
     if (nfail > 0 && code == SL_EXIT_OK) {
