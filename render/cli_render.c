@@ -8,8 +8,26 @@
 
 #include "cli.h"
 #include "compare.h"
+#include "figures.h"
+#include "modal.h"
+#include "netrun.h"
 #include "report.h"
+#include "tmpl.h"
 #include "run.h"
+
+/* Pango markup to plain text for HTML captions: drops tags, keeps entities
+** decoded by the template's escaping again. */
+static void strip_markup(char *dst, size_t n, const char *src)
+{
+    size_t w = 0;
+    int in_tag = 0;
+    for (const char *p = src ? src : ""; *p && w + 1 < n; p++) {
+        if (*p == '<') in_tag = 1;
+        else if (*p == '>' && in_tag) in_tag = 0;
+        else if (!in_tag) dst[w++] = *p;
+    }
+    dst[w] = 0;
+}
 
 static int outdir_ok(const char *dir)
 {
@@ -35,6 +53,7 @@ int cli_report(cli_args *a)
     }
     const char *out = a->out ? a->out : "out/report";
     int code = SL_EXIT_OK, nfail = 0;
+    report_fig *figs = NULL;
     char *tdir = report_templates_dir();
     run_case_result *res = NULL;
     if (!outdir_ok(out)) {
@@ -59,7 +78,40 @@ int cli_report(cli_args *a)
         code = e.code ? e.code : SL_EXIT_SOLVER;
         /* go on: the report shows the failed cases flagged */
     }
+    /* figures */
+    fig_opts fo = {0};
+    fo.dpi = a->dpi;
+    fo.pdf = a->pdf;
+    fo.quiet = a->quiet;
+    fig_result fr;
+    memset(&fr, 0, sizeof fr);
+    int nfigs = 0;
+    {
+        sl_err fe = {0};
+        if (fig_render_all(out, s, &fo, &fr, &fe) != 0) {
+            fprintf(stderr, "shiftlab: %s\n", fe.msg);
+            code = fe.code ? fe.code : SL_EXIT_INPUT;
+            fig_result_free(&fr);
+            goto done;
+        }
+        if (!a->quiet)
+            for (int i = 0; i < fr.nwarnings; i++)
+                fprintf(stderr, "shiftlab: warning: %s\n", fr.warnings[i]);
+        figs = calloc((size_t)fr.nfigs + 1, sizeof *figs);
+        for (int i = 0; i < fr.nfigs; i++) {
+            const fig_item *f = &fr.figs[i];
+            snprintf(figs[i].name, sizeof figs[i].name, "%s", f->name);
+            snprintf(figs[i].file, sizeof figs[i].file, "%s", f->png);
+            snprintf(figs[i].svg, sizeof figs[i].svg, "%s", f->svg ? f->svg : "");
+            strip_markup(figs[i].title, sizeof figs[i].title, f->title);
+            strip_markup(figs[i].caption, sizeof figs[i].caption, f->caption);
+        }
+        nfigs = fr.nfigs;
+        fig_result_free(&fr);
+    }
     report_in in = {0};
+    in.figs = figs;
+    in.nfigs = nfigs;
     in.s = s;
     in.res = res;
     in.outdir = out;
@@ -67,6 +119,34 @@ int cli_report(cli_args *a)
     in.templates = tdir;
     in.single_file = a->single_file;
     in.anim_note = "The animation was not rendered.";
+    /* modal analysis of the baseline (or first) gearbox case per gear state */
+    sl_buf mhtml = {0};
+    char *nlp = netrun_netlist_path(s);
+    if (!nlp) {
+        int bi = 0;
+        for (int i = 0; i < s->ncases; i++)
+            if (strcmp(s->cases[i].id, "baseline") == 0) bi = i;
+        modal_result mr[3];
+        gb_derived D;
+        sl_err me = {0};
+        memset(mr, 0, sizeof mr);
+        int nm = modal_gearbox(&s->cases[bi], mr, &D, &me);
+        if (nm > 0) {
+            sl_buf_printf(&mhtml, "<h3>Natural frequencies (linearised at each gear state, case "
+                          "%s)</h3>\n", s->cases[bi].id);
+            modal_table_html(mr, nm, 12, &mhtml);
+            sl_buf_printf(&mhtml, "<p>Closed-form shuffle mode (output shaft + driveline on the "
+                          "load): %.3f Hz. physics.md 4.3 estimates the mesh modes at 9.7-12.2 "
+                          "kHz.</p>\n", D.shuffle_hz);
+        } else {
+            sl_buf_printf(&mhtml, "<p class=\"fail\">modal analysis failed: ");
+            tmpl_escape(&mhtml, me.msg, strlen(me.msg));
+            sl_buf_puts(&mhtml, "</p>\n");
+        }
+        for (int i = 0; i < 3; i++) modal_result_free(&mr[i]);
+    }
+    free(nlp);
+    in.modal_html = mhtml.data;
     /* changed since the baseline */
     sl_buf bhtml = {0};
     int base_diff = 0;
@@ -85,6 +165,7 @@ int cli_report(cli_args *a)
             fprintf(stderr, "shiftlab: --baseline: %s\n", ce.msg);
             free(dd);
             sl_buf_free(&bhtml);
+            sl_buf_free(&mhtml);
             code = SL_EXIT_INPUT;
             goto done;
         }
@@ -97,11 +178,13 @@ int cli_report(cli_args *a)
     sl_err re = {0};
     if (report_write(&in, &re) != 0) {
         sl_buf_free(&bhtml);
+        sl_buf_free(&mhtml);
         fprintf(stderr, "shiftlab: report: %s\n", re.msg);
         code = re.code ? re.code : SL_EXIT_INPUT;
         goto done;
     }
     sl_buf_free(&bhtml);
+    sl_buf_free(&mhtml);
     if (base_diff && code == SL_EXIT_OK) {
         fprintf(stderr, "shiftlab: results differ from the baseline %s (see the report)\n",
                 a->baseline);
@@ -114,6 +197,7 @@ int cli_report(cli_args *a)
     }
     if (!a->quiet) fprintf(stderr, "shiftlab: report written to %s/index.html\n", out);
 done:
+    free(figs);
     free(res);
     free(tdir);
     sc_free(&s);
@@ -122,8 +206,20 @@ done:
 
 int cli_plot(cli_args *a)
 {
-    fprintf(stderr, "shiftlab: plot: not built yet\n");
-    return SL_EXIT_INPUT;
+    if (a->npos != 1) {
+        fprintf(stderr, "shiftlab: plot expects one run directory\n");
+        return SL_EXIT_INPUT;
+    }
+    fig_opts fo = {0};
+    fo.dpi = a->dpi;
+    fo.pdf = a->pdf;
+    fo.quiet = a->quiet;
+    sl_err e = {0};
+    if (fig_plot_dir(a->pos[0], &fo, &e) != 0) {
+        fprintf(stderr, "shiftlab: %s\n", e.msg);
+        return e.code ? e.code : SL_EXIT_INPUT;
+    }
+    return SL_EXIT_OK;
 }
 
 int cli_animate(cli_args *a)

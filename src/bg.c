@@ -1153,6 +1153,8 @@ void bg_eval_all(bg_prog *p, double t, const double *x)
     }
 }
 
+void bg_invalidate(bg_prog *p) { p->cache_ok = 0; }
+
 int bg_nroots(const bg_prog *p) { return p->nroots; }
 
 void bg_roots(bg_prog *p, double t, const double *x, double *gout)

@@ -125,6 +125,10 @@ void bg_initial_state(const bg_prog *p, double *x0);
 /* State derivatives. Thread-compatible: each thread uses its own bg_prog. */
 void bg_rhs(bg_prog *p, double t, const double *x, double *xdot);
 
+/* Forgets the cached last evaluation; call after changing a law's mode,
+** parameters or a signal outside bg_events. */
+void bg_invalidate(bg_prog *p);
+
 /* Root functions of all laws; count and evaluation. */
 int bg_nroots(const bg_prog *p);
 void bg_roots(bg_prog *p, double t, const double *x, double *g);

@@ -18,6 +18,8 @@ typedef struct cli_args {
     const char *format;      /* --format */
     const char *baseline;    /* --baseline DIR */
     int jobs, quiet, pdf, single_file, keys, no_anim;
+    double dpi;              /* --dpi for figures (0 = default) */
+    const char *case_id;     /* --case ID */
     char *cmdline;           /* the exact command line */
 } cli_args;
 

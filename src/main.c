@@ -34,13 +34,16 @@ static void usage(FILE *fp)
           "  animate DIR         redraw the animation of an existing run directory\n"
           "  compare BASE NEW [-o DIFF_DIR] [--tol SIGNAL=VALUE]...\n"
           "                      curves, metrics and images within tolerance?\n"
+          "  export SCENARIO --format python|octave [--case ID] [-o FILE]\n"
+          "                      standalone script of the case's state equations + driver\n"
           "  check SCENARIO [--set ...] [--keys]\n"
           "                      validate only; print the resolved parameters\n"
           "  model SCENARIO [--format text|latex|dot]\n"
           "                      causal bond graph, states, equations, modes\n"
           "  --help | --version\n"
           "\n"
-          "options: --quiet (no progress on stderr), -j N (parallel cases)\n"
+          "options: --quiet (no progress on stderr), -j N (parallel cases),\n"
+          "         --dpi N (figure resolution; 100 gives 1600x1000 px figures)\n"
           "exit codes: 0 ok, 1 differences or failed limits, 2 bad input, 3 solver failure\n",
           fp);
 }
@@ -98,6 +101,17 @@ int cli_parse(int argc, char **argv, cli_args *a)
         } else if (strcmp(s, "--baseline") == 0 || strncmp(s, "--baseline=", 11) == 0) {
             NEEDVAL("--baseline");
             a->baseline = val;
+        } else if (strcmp(s, "--dpi") == 0 || strncmp(s, "--dpi=", 6) == 0) {
+            NEEDVAL("--dpi");
+            char *end;
+            a->dpi = strtod(val, &end);
+            if (*end || !(a->dpi >= 20 && a->dpi <= 1200)) {
+                fprintf(stderr, "shiftlab: --dpi needs a number in 20..1200\n");
+                return -1;
+            }
+        } else if (strcmp(s, "--case") == 0 || strncmp(s, "--case=", 7) == 0) {
+            NEEDVAL("--case");
+            a->case_id = val;
         } else if (strcmp(s, "--quiet") == 0 || strcmp(s, "-q") == 0) {
             a->quiet = 1;
         } else if (strcmp(s, "--pdf") == 0) {

@@ -79,6 +79,7 @@ struct nl_model {
     int nq;
     double *xd;          /* scratch for nl_quad */
     int *inputs;
+    sl_sig **insig;      /* each input's signal (borrowed from sig[]) */
     int nin;
     /* parse context */
     nl_lookup_fn lookup;
@@ -103,10 +104,14 @@ static int err(nl_model *m, const char *fmt, ...)
 
 static int valid_name(const char *s)
 {
-    if (!(isalpha((unsigned char)*s) || *s == '_')) return 0;
-    for (; *s; s++)
-        if (!(isalnum((unsigned char)*s) || *s == '_' || *s == '.' || *s == '-')) return 0;
-    return 1;
+    /* letters, digits, _ . - ; not a number, not starting with '-' */
+    if (!*s || *s == '-' || *s == '.') return 0;
+    int alpha = 0;
+    for (const char *p = s; *p; p++) {
+        if (!(isalnum((unsigned char)*p) || *p == '_' || *p == '.' || *p == '-')) return 0;
+        if (isalpha((unsigned char)*p) || *p == '_') alpha = 1;
+    }
+    return alpha && !strstr(s, "->");
 }
 
 static int find_elem(const nl_model *m, const char *name)
@@ -459,6 +464,8 @@ static int st_signal(nl_model *m, const char *name, toks *T)
         }
         return 0;
     }
+    if (strcmp(ty, "sine") && strcmp(ty, "step") && strcmp(ty, "ramp") && strcmp(ty, "pulse"))
+        return err(m, "%s: unknown signal type '%s' (const table sine step ramp pulse)", what, ty);
     kvs K;
     if (parse_kvs(m, T, 1, &K) != 0) return -1;
     memset(s, 0, sizeof *s);
@@ -628,6 +635,17 @@ static int st_elem(nl_model *m, int kind, toks *T)
     }
     if (!j && !have_value && !lawname && !sig)
         return err(m, "%s: missing value", what);
+    if ((kind == BG_SE || kind == BG_SF) && !sig) {
+        /* constant source: bind an internal constant signal, so every input
+        ** can be perturbed for the B matrix */
+        sig = sl_calloc(1, sizeof *sig);
+        sig_const(sig, value);
+        m->sig = sl_reallocarray(m->sig, (size_t)m->nsig + 1, sizeof *m->sig);
+        m->sig[m->nsig].name = sl_aprintf("$%s", name);
+        m->sig[m->nsig].s = sig;
+        m->sig[m->nsig].line = m->line;
+        m->nsig++;
+    }
     if ((kind == BG_TF || kind == BG_GY) && !have_value) value = 1;
     if (kind == BG_C && lawname && !have_value) value = 1;
     sl_err be = {0};
@@ -665,6 +683,8 @@ static int st_elem(nl_model *m, int kind, toks *T)
     E->law = li;
     if (kind == BG_SE || kind == BG_SF) {
         m->inputs = sl_reallocarray(m->inputs, (size_t)m->nin + 1, sizeof(int));
+        m->insig = sl_reallocarray(m->insig, (size_t)m->nin + 1, sizeof(sl_sig *));
+        m->insig[m->nin] = sig;
         m->inputs[m->nin++] = id;
     }
     return 0;
@@ -935,26 +955,31 @@ nl_model *nl_parse(const char *text, size_t len, const char *fname, nl_lookup_fn
     m->lookup = lookup;
     m->lctx = ctx;
     m->e = e;
-    size_t i = 0;
-    int line = 0;
     char *buf = sl_malloc(len + 1);
-    while (i < len) {
-        size_t j = i;
-        while (j < len && text[j] != '\n') j++;
-        line++;
-        size_t n = j - i;
-        memcpy(buf, text + i, n);
-        buf[n] = 0;
-        i = j + 1;
-        if (memchr(buf, 0, n) != NULL) {
+    /* pass 0: `param` defaults (usable anywhere); pass 1: everything else */
+    for (int pass = 0; pass < 2; pass++) {
+        size_t i = 0;
+        int line = 0;
+        while (i < len) {
+            size_t j = i;
+            while (j < len && text[j] != '\n') j++;
+            line++;
+            size_t n = j - i;
+            memcpy(buf, text + i, n);
+            buf[n] = 0;
+            i = j + 1;
             m->line = line;
-            err(m, "NUL byte in the netlist");
-            goto fail;
+            if (memchr(buf, 0, n) != NULL) {
+                err(m, "NUL byte in the netlist");
+                goto fail;
+            }
+            char *hash = strchr(buf, '#');
+            if (hash) *hash = 0;
+            char *st = trim(buf);
+            int is_param = !strncmp(st, "param", 5) && (st[5] == ' ' || st[5] == '\t');
+            if (is_param != (pass == 0)) continue;
+            if (statement(m, st) != 0) goto fail;
         }
-        char *hash = strchr(buf, '#');
-        if (hash) *hash = 0;
-        m->line = line;
-        if (statement(m, buf) != 0) goto fail;
     }
     free(buf);
     buf = NULL;
@@ -1011,6 +1036,7 @@ void nl_free(nl_model **mp)
     free(m->qnode);
     free(m->xd);
     free(m->inputs);
+    free(m->insig);
     free(m->fname);
     free(m);
     *mp = NULL;
@@ -1023,6 +1049,7 @@ const char *nl_out_name(const nl_model *m, int i) { return m->out[i].name; }
 int nl_nquad(const nl_model *m) { return m->nq; }
 int nl_ninputs(const nl_model *m) { return m->nin; }
 int nl_input_node(const nl_model *m, int i) { return m->inputs[i]; }
+bg_signal nl_input_signal(const nl_model *m, int i) { return sig_bind(m->insig[i]); }
 
 int nl_out_is_mode(const nl_model *m, int i)
 {

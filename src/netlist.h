@@ -64,6 +64,8 @@ int nl_breaks(const nl_model *m, double t0, double t1, double *out, int max);
 /* Sources (Se/Sf nodes) = the model's inputs, for the B matrix. */
 int nl_ninputs(const nl_model *m);
 int nl_input_node(const nl_model *m, int i);
+/* The signal driving input i (constant sources get an internal one). */
+bg_signal nl_input_signal(const nl_model *m, int i);
 
 /* Laws with an event log (MSL friction): count, element name, the law. */
 int nl_nlogged(const nl_model *m);

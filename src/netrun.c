@@ -35,15 +35,31 @@ typedef struct simctx {
     void *ctx;
     double *row;
     double *x_end;
-    int nx;
+    int nx, nq, have_prev;
+    double *qacc, *qd, *qd_prev; /* integrated angles between grid points */
+    double t_prev;
 } simctx;
 
+/* The simulator hands over the quadratures only at the last grid point
+** (sim.h), so the angles are integrated here along the output grid with the
+** trapezoidal rule (error ~ dt^2/12 * change of the acceleration, about 1e-7
+** rad for the examples); where sim_run supplies q, its exact values win. */
 static int on_out(void *ctx, bg_prog *p, double t, const double *x, const double *q)
 {
-    (void)p;
     simctx *c = ctx;
+    if (c->nq > 0) {
+        nl_quad(c->m, p, t, x, c->qd);
+        if (c->have_prev) {
+            double dt = t - c->t_prev;
+            for (int i = 0; i < c->nq; i++) c->qacc[i] += 0.5 * dt * (c->qd[i] + c->qd_prev[i]);
+        }
+        if (q) memcpy(c->qacc, q, sizeof(double) * (size_t)c->nq);
+        memcpy(c->qd_prev, c->qd, sizeof(double) * (size_t)c->nq);
+        c->t_prev = t;
+        c->have_prev = 1;
+    }
     if (c->cb) {
-        nl_sample(c->m, t, x, q, c->row);
+        nl_sample(c->m, t, x, c->nq ? c->qacc : NULL, c->row);
         c->cb(c->ctx, t, c->row);
     }
     if (c->x_end) memcpy(c->x_end, x, sizeof(double) * (size_t)c->nx);
@@ -76,9 +92,12 @@ int netrun_sim(nl_model *m, const sc_sim *S, double t_end, netrun_row_fn cb, voi
     o.nquad = nl_nquad(m);
     o.quad = o.nquad ? nl_quad : NULL;
     o.quad_ctx = m;
-    simctx c = {m, cb, ctx, row, x_end, nx};
+    int nq = nl_nquad(m);
+    double *qbuf = sl_calloc((size_t)(3 * nq) + 1, sizeof(double));
+    simctx c = {m, cb, ctx, row, x_end, nx, nq, 0, qbuf, qbuf + nq, qbuf + 2 * nq, 0};
     sim_stats st0;
     int rc = sim_run(p, &o, x0, on_out, &c, st ? st : &st0, e);
+    free(qbuf);
     free(x0);
     free(atol);
     free(row);

@@ -4,6 +4,8 @@
 */
 #include "run.h"
 
+#include "netrun.h"
+
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
@@ -331,6 +333,17 @@ static void exec_case(job *J, int i)
     sl_atomic at;
     r->ok = 0;
     if (sl_mkdirs(dir, &e) != 0) goto fail;
+    char *nlp = netrun_netlist_path(J->s);
+    if (nlp) {
+        /* a netlist model: its own columns and metrics */
+        int nrc = netrun_case(J->s, c, nlp, dir, &e);
+        free(nlp);
+        if (nrc != 0) goto fail;
+        r->ok = 1;
+        r->netlist = 1;
+        free(dir);
+        return;
+    }
     path = sl_aprintf("%s/trajectory.csv", dir);
     if (sl_atomic_open(&at, path, &e) != 0) goto fail;
     setvbuf(at.fp, NULL, _IOFBF, 1 << 16);

@@ -29,6 +29,7 @@ typedef struct run_metrics {
 
 typedef struct run_case_result {
     int ok;
+    int netlist;            /* a netlist model: m holds no gearbox metrics */
     int code;               /* SL_EXIT_* on failure */
     char error[1200];
     run_metrics m;

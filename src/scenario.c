@@ -107,7 +107,8 @@ static const pdef PARAMS[] = {
 #define NPARAMS ((int)(sizeof PARAMS / sizeof PARAMS[0]))
 
 /* Sections handled by other modules, kept verbatim. */
-static const char *PASS_SECTIONS[] = {"report", "animation", "limits", "compare", "model", NULL};
+static const char *PASS_SECTIONS[] = {"report", "animation", "limits", "compare", "model", "param",
+                                      NULL};
 static const char *PASS_PREFIXES[] = {"figure.", NULL};
 
 static const pdef *find_param(const char *section, const char *key)
@@ -620,6 +621,16 @@ static int check_case(const scenario *s, const sc_case *c, sl_err *e)
 {
     const sc_params *P = &c->P;
     char w[256];
+    if (sc_get(s, "model", "netlist", NULL)) {
+        /* a netlist model: only the simulation settings apply */
+        double nsamp = P->sim.end / P->sim.output_dt + 1;
+        if (nsamp > (double)P->sim.max_samples) {
+            sc_where(s, "sim", "output_dt", w, sizeof w);
+            return sl_seterr(e, SL_EXIT_INPUT, "%ssim.output_dt: case %s: %.0f samples exceed "
+                             "sim.max_samples = %ld", w, c->id, nsamp, P->sim.max_samples);
+        }
+        return 0;
+    }
     if (P->gb.t_shift + P->gb.d_shift * (1 + P->gb.hold_margin) >= P->sim.end) {
         sc_where(s, "shift", "start", w, sizeof w);
         return sl_seterr(e, SL_EXIT_INPUT,

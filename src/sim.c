@@ -148,6 +148,8 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
     long budget = o->max_steps > 0 ? o->max_steps : 500000;
     long steps_before = 0;
     while (k <= nout) {
+        /* a root may land on or just past a breakpoint: never stop behind t */
+        while (bi < o->nbreaks && o->breaks[bi] <= t + 1e-12 * (1 + fabs(t))) bi++;
         double tstop = (bi < o->nbreaks && o->breaks[bi] < o->t_end) ? o->breaks[bi] : o->t_end;
         CVodeSetStopTime(mem, tstop);
         double tret;
@@ -175,7 +177,7 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
             if (tk > t + 1e-12 * (1 + fabs(t))) break;
             if (tk > t) tk = t;
             CVodeGetDky(mem, tk, 0, yi);
-            int lastpt = k == nout && nq;
+            int lastpt = nq && (k == nout || o->quad_every_point);
             if (lastpt) CVodeGetQuadDky(mem, tk, 0, qi);
             if (out(octx, p, tk, N_VGetArrayPointer(yi), lastpt ? N_VGetArrayPointer(qi) : NULL) != 0)
                 goto cb_fail;
@@ -214,7 +216,7 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
     while (k <= nout) {
         double tk = fmin(o->t0 + (double)k * o->dt_out, t);
         CVodeGetDky(mem, tk, 0, yi);
-        int lastpt = k == nout && nq;
+        int lastpt = nq && (k == nout || o->quad_every_point);
         if (lastpt) CVodeGetQuadDky(mem, tk, 0, qi);
         if (out(octx, p, tk, N_VGetArrayPointer(yi), lastpt ? N_VGetArrayPointer(qi) : NULL) != 0)
             goto cb_fail;

@@ -23,6 +23,7 @@ typedef struct sim_opts {
     int nquad;             /* quadratures (integrated exactly along the steps) */
     void (*quad)(void *ctx, bg_prog *p, double t, const double *x, double *qdot);
     void *quad_ctx;
+    int quad_every_point;  /* interpolate quadratures at every output point */
 } sim_opts;
 
 typedef struct sim_stats {
@@ -34,7 +35,8 @@ typedef struct sim_stats {
 /* Output callback: called for each grid time with the interpolated state;
 ** q holds the quadratures at the last grid point only (NULL elsewhere and
 ** when there are none: interpolating them at every point costs ~10 % of a
-** run). Return non-zero to stop. */
+** run), or at every point with opts->quad_every_point. Return non-zero to
+** stop. */
 typedef int (*sim_out_fn)(void *ctx, bg_prog *p, double t, const double *x, const double *q);
 
 /* Runs from opts->t0 to opts->t_end starting at x0 (nstates values). Returns 0,

@@ -1,0 +1,225 @@
+/*
+** test_report.c -- the HTML report: a report over a tiny scenario has every
+** link and image resolving inside DIR and no absolute paths; a failed case is
+** flagged; --single-file has no external references; a <script> in the title
+** comes out escaped; SOURCE_DATE_EPOCH fixes the date; and the page checked
+** in headless Chromium (every image loaded, the page not blank), skipped with
+** a message where Chromium is not installed.
+*/
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "imgdiff.h"
+#include "util.h"
+
+static char dir[256];
+
+static const char *tool(void)
+{
+    const char *t = getenv("SHIFTLAB");
+    return t ? t : "./shiftlab";
+}
+
+static int sh(const char *fmt, ...)
+{
+    char cmd[4096];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(cmd, sizeof cmd, fmt, ap);
+    va_end(ap);
+    int rc = system(cmd);
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+static char *slurp(const char *fmt, const char *a)
+{
+    char p[1024];
+    snprintf(p, sizeof p, fmt, dir, a);
+    sl_err e = {0};
+    return sl_read_file(p, 512u << 20, NULL, &e);
+}
+
+static const char *SCN =
+    "[scenario]\nname = tiny\n[report]\ntitle = Tiny <script>alert(1)</script> review\n"
+    "[limits]\novershoot_pct = 50\n"
+    "[shift]\nstart = 3\nduration = 1\n[input]\nlaunch_s = 1\n[sim]\nend = 6\noutput_dt = 0.005\n"
+    "[case.good]\nshift.duration = 1\n[case.broken]\nsim.max_steps = 20\n"
+    "[figure.fig01]\ntitle = Output speed\ncases = good, broken\nsignals = output_rad_s\n"
+    "labels = good, broken\nylabel = ω<sub>out</sub> (rad/s)\nxlabel = t (s)\n"
+    "caption = The output speed of the two cases.\n"
+    "[animation]\nstart = 2.5\nend = 4.5\nfps = 10\nwidth = 320\nheight = 180\n";
+
+/* All src="..." and href="..." values of an HTML text. */
+static void check_links(const char *html, int single)
+{
+    const char *keys[] = {"src=\"", "href=\""};
+    for (int k = 0; k < 2; k++) {
+        const char *p = html;
+        while ((p = strstr(p, keys[k]))) {
+            p += strlen(keys[k]);
+            const char *q = strchr(p, '"');
+            assert_non_null(q);
+            char v[512];
+            snprintf(v, sizeof v, "%.*s", (int)(q - p) < 500 ? (int)(q - p) : 500, p);
+            if (v[0] == '#') continue;
+            if (single) {
+                if (strncmp(v, "data:", 5) != 0) fail_msg("external reference '%s'", v);
+                continue;
+            }
+            if (strncmp(v, "data:", 5) == 0) continue;
+            if (v[0] == '/' || strstr(v, "://") || strstr(v, ".."))
+                fail_msg("link '%s' leaves the report directory", v);
+            char path[1024];
+            snprintf(path, sizeof path, "%s/rep/%s", dir, v);
+            struct stat st;
+            if (stat(path, &st) != 0) fail_msg("link '%s' does not resolve", v);
+        }
+    }
+}
+
+static void test_report_contents(void **st)
+{
+    (void)st;
+    char p[512];
+    snprintf(p, sizeof p, "%s/tiny.ini", dir);
+    FILE *fp = fopen(p, "w");
+    assert_non_null(fp);
+    fputs(SCN, fp);
+    fclose(fp);
+    /* the broken case makes the run exit 3, but the report is still written */
+    int rc = sh("SOURCE_DATE_EPOCH=1700000000 %s report %s -o %s/rep --quiet 2>%s/err.txt", tool(),
+                p, dir, dir);
+    assert_int_equal(rc, 3);
+    char *html = slurp("%s/%s", "rep/index.html");
+    assert_non_null(html);
+    assert_null(strstr(html, "<script>alert"));
+    assert_non_null(strstr(html, "&lt;script&gt;alert(1)&lt;/script&gt;"));
+    assert_non_null(strstr(html, "2023-11-14 22:13 UTC"));
+    assert_non_null(strstr(html, "broken"));
+    assert_non_null(strstr(html, "FAILED"));
+    assert_non_null(strstr(html, "sim.max_steps"));
+    check_links(html, 0);
+    free(html);
+}
+
+static void test_single_file(void **st)
+{
+    (void)st;
+    char p[512];
+    snprintf(p, sizeof p, "%s/tiny.ini", dir);
+    sh("%s report %s -o %s/rep1 --single-file --quiet --no-animation 2>/dev/null", tool(), p, dir);
+    char *html = slurp("%s/%s", "rep1/index.html");
+    assert_non_null(html);
+    check_links(html, 1);
+    free(html);
+}
+
+static int have_chromium(char *path, size_t n)
+{
+    const char *c[] = {"/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"};
+    for (int i = 0; i < 3; i++)
+        if (access(c[i], X_OK) == 0) {
+            snprintf(path, n, "%s", c[i]);
+            return 1;
+        }
+    return 0;
+}
+
+/* Opens a copy of the report with a checker script appended (the report
+** itself has no JavaScript), lets Chromium load it, and reads the verdict the
+** script wrote into the DOM; then takes a screenshot and checks it is not
+** blank. */
+static void test_browser(void **st)
+{
+    (void)st;
+    char chrome[256];
+    if (!have_chromium(chrome, sizeof chrome)) {
+        fprintf(stderr, "test_browser: SKIPPED: chromium is not installed (apt-get install chromium)\n");
+        skip();
+    }
+    char *html = slurp("%s/%s", "rep/index.html");
+    assert_non_null(html);
+    char p[512];
+    snprintf(p, sizeof p, "%s/rep/check.html", dir);
+    FILE *fp = fopen(p, "w");
+    assert_non_null(fp);
+    char *end = strstr(html, "</body>");
+    assert_non_null(end);
+    fwrite(html, 1, (size_t)(end - html), fp);
+    fputs("<script>window.addEventListener('load', function () {"
+          " var imgs = document.images, bad = 0;"
+          " for (var i = 0; i < imgs.length; i++) if (!imgs[i].complete || imgs[i].naturalWidth === 0) bad++;"
+          " document.body.setAttribute('data-images', imgs.length);"
+          " document.body.setAttribute('data-broken', bad); });</script></body></html>\n",
+          fp);
+    fclose(fp);
+    free(html);
+    const char *flags = "--headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+                        "--disable-background-networking --disable-component-update --disable-sync "
+                        "--allow-file-access-from-files";
+    int rc = sh("%s %s --user-data-dir=%s/chrome --virtual-time-budget=20000 --dump-dom "
+                "file://%s > %s/dom.html 2>/dev/null",
+                chrome, flags, dir, p, dir);
+    assert_int_equal(rc, 0);
+    char *dom = slurp("%s/%s", "dom.html");
+    assert_non_null(dom);
+    const char *b = strstr(dom, "data-broken=\"");
+    if (!b) fail_msg("the checker did not run in Chromium");
+    assert_int_equal(atoi(b + 13), 0);
+    const char *ni = strstr(dom, "data-images=\"");
+    assert_non_null(ni);
+    assert_true(atoi(ni + 13) >= 1);
+    free(dom);
+    snprintf(p, sizeof p, "%s/rep/index.html", dir);
+    rc = sh("cd %s && %s %s --user-data-dir=%s/chrome --window-size=1280,2000 "
+            "--screenshot=%s/shot.png file://%s >/dev/null 2>&1",
+            dir, chrome, flags, dir, dir, p);
+    assert_int_equal(rc, 0);
+    img_rgba im = {0};
+    sl_err e = {0};
+    char sp[512];
+    snprintf(sp, sizeof sp, "%s/shot.png", dir);
+    assert_int_equal(img_load_png(sp, &im, &e), 0);
+    /* not blank: a real page has many non-white pixels and several tones */
+    long ink = 0;
+    for (long i = 0; i < (long)im.w * im.h; i++) {
+        const unsigned char *px = im.px + 4 * i;
+        if (px[0] < 200 || px[1] < 200 || px[2] < 200) ink++;
+    }
+    img_free(&im);
+    assert_true(ink > 5000);
+}
+
+static int setup(void **st)
+{
+    (void)st;
+    snprintf(dir, sizeof dir, "/tmp/sl_rep_XXXXXX");
+    return mkdtemp(dir) ? 0 : -1;
+}
+
+static int teardown(void **st)
+{
+    (void)st;
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_report_contents),
+        cmocka_unit_test(test_single_file),
+        cmocka_unit_test(test_browser),
+    };
+    return cmocka_run_group_tests_name("report", tests, setup, teardown);
+}
