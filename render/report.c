@@ -188,6 +188,7 @@ static void study_table(const report_in *in, tmpl_val *root)
     int b = find_case(s, r, "baseline");
     if (b < 0) b = find_case(s, r, "duration_2");
     const char *na = "case not in this scenario";
+    if (b >= 0 && r[b].netlist) b = -1;
     if (b >= 0) {
         const run_metrics *m = &r[b].m;
         study_row(L, "low gear: sun speed (rad/s)", "628", m->steady_low[0], 628, "%.1f", "");
@@ -287,7 +288,9 @@ static void case_tables(const report_in *in, tmpl_val *root)
         tmpl_set_str(m, "overrides", ov.data ? ov.data : "defaults");
         sl_buf_free(&ov);
         tmpl_val *rows = tmpl_list();
-        if (r->ok) {
+        if (r->ok && r->netlist) {
+            row3(rows, "netlist model", "see", "cases/<id>/metrics.json");
+        } else if (r->ok) {
             const run_metrics *x = &r->m;
             rownum(rows, "overshoot", x->overshoot_pct, "%.3f", "%");
             rownum(rows, "peak output speed", x->peak_output, "%.2f", "rad/s");
@@ -421,10 +424,12 @@ static void gear_tables(const report_in *in, tmpl_val *root)
     tmpl_set(root, "states", st);
 }
 
+/* One row per declared limit (worst case, how many pass) for the summary,
+** and one per limit and case for the details. */
 static void limits_table(const report_in *in, tmpl_val *root)
 {
     const scenario *s = in->s;
-    tmpl_val *L = tmpl_list();
+    tmpl_val *L = tmpl_list(), *S = tmpl_list();
     int any = 0, fails = 0;
     for (int i = 0; i < s->nkv; i++) {
         const sc_kv *kv = &s->kv[i];
@@ -432,6 +437,8 @@ static void limits_table(const report_in *in, tmpl_val *root)
         int k = limit_index(kv->key);
         if (k < 0) continue;
         double lv = strtod(kv->value, NULL);
+        int npass = 0, worst = -1;
+        double wv = -INFINITY;
         for (int c = 0; c < s->ncases; c++) {
             tmpl_val *m = tmpl_map();
             char b[64];
@@ -440,19 +447,39 @@ static void limits_table(const report_in *in, tmpl_val *root)
             tmpl_set_str(m, "what", LIMITS[k].what);
             tmpl_set_str(m, "limit", kv->value);
             int pass = 0;
-            if (in->res[c].ok) {
+            if (in->res[c].ok && !in->res[c].netlist) {
                 double v = limit_value(&in->res[c].m, &s->cases[c], k);
                 tmpl_set_str(m, "value", fmtn(b, sizeof b, v, "%.4g"));
                 pass = v <= lv;
+                if (!(v <= wv)) {
+                    wv = v;
+                    worst = c;
+                }
             } else {
                 tmpl_set_str(m, "value", "case failed");
+                worst = c;
+                wv = INFINITY;
             }
             if (!pass) fails++;
+            npass += pass;
             tmpl_set_bool(m, "pass", pass);
             tmpl_add(L, m);
         }
+        tmpl_val *r = tmpl_map();
+        char b[96];
+        tmpl_set_str(r, "what", LIMITS[k].what);
+        tmpl_set_str(r, "key", kv->key);
+        tmpl_set_str(r, "limit", kv->value);
+        tmpl_set_str(r, "worst_case", worst >= 0 ? s->cases[worst].id : "-");
+        tmpl_set_str(r, "worst_value", isinf(wv) && wv > 0 ? "case failed"
+                                                           : fmtn(b, sizeof b, wv, "%.4g"));
+        snprintf(b, sizeof b, "%d of %d", npass, s->ncases);
+        tmpl_set_str(r, "passing", b);
+        tmpl_set_bool(r, "pass", npass == s->ncases);
+        tmpl_add(S, r);
     }
     tmpl_set(root, "limits", L);
+    tmpl_set(root, "limit_summary", S);
     tmpl_set_bool(root, "has_limits", any);
     tmpl_set_num(root, "limit_fails", fails);
     tmpl_set_bool(root, "limits_pass", fails == 0);
