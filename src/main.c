@@ -50,7 +50,7 @@ static void usage(FILE *fp)
 
 int cli_parse(int argc, char **argv, cli_args *a)
 {
-    memset(a, 0, sizeof *a);
+    memset(a, 0, sizeof *a); /* the caller frees sets, tols, pos, cmdline */
     a->jobs = 2;
     a->sets = calloc((size_t)argc + 1, sizeof(char *));
     a->tols = calloc((size_t)argc + 1, sizeof(char *));
@@ -245,7 +245,13 @@ int main(int argc, char **argv)
         return 0;
     }
     cli_args a;
-    if (cli_parse(argc - 1, argv + 1, &a) != 0) return SL_EXIT_INPUT;
+    if (cli_parse(argc - 1, argv + 1, &a) != 0) {
+        free(a.sets);
+        free(a.tols);
+        free(a.pos);
+        free(a.cmdline);
+        return SL_EXIT_INPUT;
+    }
     a.cmd = argv[1];
     int rc;
     if (strcmp(a.cmd, "run") == 0) rc = cmd_run(&a);
@@ -259,5 +265,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "shiftlab: unknown command '%s' (see shiftlab --help)\n", a.cmd);
         rc = SL_EXIT_INPUT;
     }
+    free(a.sets);
+    free(a.tols);
+    free(a.pos);
+    free(a.cmdline);
     return rc;
 }
