@@ -332,7 +332,10 @@ static void exec_case(job *J, int i)
     char *path = NULL;
     sl_atomic at;
     r->ok = 0;
-    if (sl_mkdirs(dir, &e) != 0) goto fail;
+    char *rel = sl_aprintf("cases/%s", c->id);
+    int mrc = sl_mkdirs_in(J->o->outdir, rel, &e);
+    free(rel);
+    if (mrc != 0) goto fail;
     char *nlp = netrun_netlist_path(J->s);
     if (nlp) {
         /* a netlist model: its own columns and metrics */
@@ -454,11 +457,8 @@ static void manifest_json(sl_buf *b, const scenario *s, const run_opts *o,
 
 int run_scenario(const scenario *s, const run_opts *o, run_case_result *res, sl_err *e)
 {
-    if (sl_mkdirs(o->outdir, e) != 0) return -1;
-    char *cd = sl_aprintf("%s/cases", o->outdir);
-    int mk = sl_mkdirs(cd, e);
-    free(cd);
-    if (mk != 0) return -1;
+    if (sl_mkdirs_in(o->outdir, "cases", e) != 0) return -1;
+    sl_sweep_stale_tmp(o->outdir, 3); /* leftovers of a killed earlier run */
     job J = {s, o, res, PTHREAD_MUTEX_INITIALIZER, 0, 0};
     int nt = o->jobs < 1 ? 1 : o->jobs;
     if (nt > s->ncases) nt = s->ncases;

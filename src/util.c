@@ -6,7 +6,9 @@
 #include "util.h"
 
 #include <errno.h>
+#include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -279,6 +281,64 @@ int sl_mkdirs(const char *path, sl_err *e)
     }
     free(p);
     return 0;
+}
+
+int sl_mkdirs_in(const char *root, const char *rel, sl_err *e)
+{
+    if (sl_mkdirs(root, e) != 0) return -1;
+    char *full = sl_path_join(root, rel);
+    if (!full) return sl_seterr(e, SL_EXIT_INPUT, "%s: path leaves the output directory", rel);
+    size_t start = strlen(root) + 1, n = strlen(full);
+    int rc = 0;
+    for (size_t i = start; i <= n && rc == 0; i++) {
+        if (full[i] != '/' && full[i] != 0) continue;
+        char c = full[i];
+        full[i] = 0;
+        struct stat st;
+        if (lstat(full, &st) == 0) {
+            if (S_ISLNK(st.st_mode))
+                rc = sl_seterr(e, SL_EXIT_INPUT, "%s: is a symlink inside the output directory; "
+                               "refusing to write through it", full);
+            else if (!S_ISDIR(st.st_mode))
+                rc = sl_seterr(e, SL_EXIT_INPUT, "%s: exists and is not a directory", full);
+        } else if (mkdir(full, 0755) != 0 && errno != EEXIST) {
+            rc = sl_seterr(e, SL_EXIT_INPUT, "%s: cannot create directory: %s", full,
+                           strerror(errno));
+        }
+        full[i] = c;
+    }
+    free(full);
+    return rc;
+}
+
+int sl_sweep_stale_tmp(const char *dir, int depth)
+{
+    DIR *d = opendir(dir);
+    if (!d) return 0;
+    int removed = 0;
+    struct dirent *de;
+    while ((de = readdir(d))) {
+        if (de->d_name[0] == '.') continue;
+        char *p = sl_aprintf("%s/%s", dir, de->d_name);
+        struct stat st;
+        if (lstat(p, &st) == 0) {
+            if (S_ISDIR(st.st_mode) && depth > 0) {
+                removed += sl_sweep_stale_tmp(p, depth - 1);
+            } else if (S_ISREG(st.st_mode)) {
+                const char *t = strstr(de->d_name, ".tmp.");
+                if (t) {
+                    char *end;
+                    long pid = strtol(t + 5, &end, 10);
+                    if (*end == 0 && pid > 0 && pid != (long)getpid() &&
+                        kill((pid_t)pid, 0) != 0 && errno == ESRCH && unlink(p) == 0)
+                        removed++;
+                }
+            }
+        }
+        free(p);
+    }
+    closedir(d);
+    return removed;
 }
 
 int sl_safe_name(const char *name)

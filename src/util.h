@@ -74,6 +74,17 @@ char *sl_read_file(const char *path, size_t max_bytes, size_t *len, sl_err *e);
 ** component below `root` (root itself may be anything the user gave). */
 int sl_mkdirs(const char *path, sl_err *e);
 
+/* Creates root (as sl_mkdirs: the user may point it through a symlink), then
+** each component of the relative path rel below it, refusing ".." and any
+** component that is a symlink, so nothing written under root/rel can land
+** outside root. Returns 0 or -1 with e. */
+int sl_mkdirs_in(const char *root, const char *rel, sl_err *e);
+
+/* Removes the temporaries ("NAME.tmp.PID") that killed runs left in dir and
+** its subdirectories (down to depth levels), when process PID is gone.
+** Symlinks are not followed. Returns how many were removed. */
+int sl_sweep_stale_tmp(const char *dir, int depth);
+
 /* Is name a safe single path component (letters, digits, '_', '-', '.', not
 ** starting with '.', at most 64 chars)? Used for case ids, figure names. */
 int sl_safe_name(const char *name);
