@@ -4,12 +4,16 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "compare.h"
 #include "figures.h"
 #include "modal.h"
+#include "model.h"
 #include "netrun.h"
 #include "report.h"
 #include "tmpl.h"
@@ -27,6 +31,46 @@ static void strip_markup(char *dst, size_t n, const char *src)
         else if (!in_tag) dst[w++] = *p;
     }
     dst[w] = 0;
+}
+
+/* Writes DIR/model/bondgraph.dot and, where Graphviz is installed,
+** bondgraph.svg (atomically). Returns 1 when the SVG exists. */
+static int bond_graph_picture(const sc_case *c, const char *out)
+{
+    sl_err e = {0};
+    if (sl_mkdirs_in(out, "model", &e) != 0) return 0;
+    gb_model *M = sl_calloc(1, sizeof *M);
+    int ok = 0;
+    if (gb_build(&c->P.gb, M, &e) == 0) {
+        sl_buf b = {0};
+        model_dot(M->g, M->prog, "double-planetary gearbox", &b);
+        char *dp = sl_aprintf("%s/model/bondgraph.dot", out);
+        char *sp = sl_aprintf("%s/model/bondgraph.svg", out);
+        char *tp = sl_aprintf("%s.tmp.%ld", sp, (long)getpid());
+        if (sl_write_file_atomic(dp, b.data, b.len, &e) == 0 &&
+            access("/usr/bin/dot", X_OK) == 0) {
+            pid_t pid = fork();
+            if (pid == 0) {
+                int fd = open("/dev/null", O_WRONLY);
+                if (fd >= 0) dup2(fd, 2);
+                execl("/usr/bin/dot", "dot", "-Tsvg", "-o", tp, dp, (char *)NULL);
+                _exit(127);
+            }
+            int st = 0;
+            if (pid > 0 && waitpid(pid, &st, 0) == pid && WIFEXITED(st) && WEXITSTATUS(st) == 0 &&
+                rename(tp, sp) == 0)
+                ok = 1;
+            else
+                unlink(tp);
+        }
+        free(dp);
+        free(sp);
+        free(tp);
+        sl_buf_free(&b);
+        gb_free(M);
+    }
+    free(M);
+    return ok;
 }
 
 static int outdir_ok(const char *dir)
@@ -144,6 +188,15 @@ int cli_report(cli_args *a)
             sl_buf_puts(&mhtml, "</p>\n");
         }
         for (int i = 0; i < 3; i++) modal_result_free(&mr[i]);
+    }
+    if (!nlp) {
+        int bi = 0;
+        for (int i = 0; i < s->ncases; i++)
+            if (strcmp(s->cases[i].id, "baseline") == 0) bi = i;
+        if (bond_graph_picture(&s->cases[bi], out)) {
+            in.bondgraph_svg = "model/bondgraph.svg";
+            in.bondgraph_dot = "model/bondgraph.dot";
+        }
     }
     free(nlp);
     in.modal_html = mhtml.data;

@@ -549,6 +549,14 @@ int report_write(const report_in *in, sl_err *e)
     tmpl_set_str(root, "anim_note", in->anim_note ? in->anim_note : "");
     case_tables(in, root);
     gear_tables(in, root);
+    tmpl_set_bool(root, "has_bondgraph", in->bondgraph_svg != NULL);
+    if (in->bondgraph_svg) {
+        char *src = NULL;
+        if (img_src(in, in->bondgraph_svg, &src, e) != 0) goto out;
+        tmpl_set_str(root, "bondgraph", src);
+        free(src);
+    }
+    tmpl_set_str(root, "bondgraph_dot", in->bondgraph_dot ? in->bondgraph_dot : "");
     tmpl_set_bool(root, "has_modal", in->modal_html != NULL);
     tmpl_set_str(root, "modal_html", in->modal_html ? in->modal_html : "");
     tmpl_set_bool(root, "has_baseline", in->baseline_html != NULL);

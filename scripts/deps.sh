@@ -19,6 +19,7 @@ have_pc libpng      || need="$need libpng-dev"
 have_pc libcrypto   || need="$need libssl-dev"
 have_file /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf || need="$need fonts-dejavu-core"
 command -v python3 >/dev/null 2>&1 || need="$need python3"
+command -v dot >/dev/null 2>&1 || need="$need graphviz"
 if [ -n "$need" ]; then
     echo "deps: installing:$need" >&2
     if [ "$(id -u)" != 0 ]; then

@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "model.h"
 #include "modal.h"
 #include "netrun.h"
 #include "run.h"
@@ -127,7 +128,7 @@ static void linear_equations(const modal_result *r, int fmt, sl_buf *o)
 
 /* ---- DOT ----------------------------------------------------------------- */
 
-static void dot_graph(const bg_graph *g, bg_prog *p, const char *title, sl_buf *o)
+void model_dot(const bg_graph *g, bg_prog *p, const char *title, sl_buf *o)
 {
     sl_buf_printf(o, "digraph bondgraph {\n  label=\"%s: causal bond graph (half arrow = power "
                   "direction, bar = causal stroke at the effort-receiving end)\";\n"
@@ -240,7 +241,7 @@ static int model_netlist(const scenario *s, const char *path, int fmt, sl_buf *o
     bg_prog *p = nl_prog(m);
     bg_graph *g = nl_graph(m);
     if (fmt == FMT_DOT) {
-        dot_graph(g, p, path, o);
+        model_dot(g, p, path, o);
         nl_free(&m);
         return 0;
     }
@@ -311,7 +312,7 @@ static int model_gearbox(const scenario *s, int fmt, sl_buf *o, sl_err *e)
     snprintf(title, sizeof title, "built-in gearbox, case %s", c->id);
     int rc = 0;
     if (fmt == FMT_DOT) {
-        dot_graph(M->g, M->prog, title, o);
+        model_dot(M->g, M->prog, title, o);
     } else {
         modal_result r[3];
         gb_derived D;
