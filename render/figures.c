@@ -2,20 +2,27 @@
 ** figures.c -- [figure.NAME] sections of a scenario turned into PNG/SVG/PDF
 ** files with plot.h (see figures.h for the keys and the contract).
 **
-** Three phases: (1) every figure section is parsed and validated into an
-** fspec (errors name file, line and key, and nothing is read yet); (2) the
-** trajectories the figures need are queued and parsed by worker threads, each
-** once, into column-major arrays; (3) the main thread draws the figures in
-** order, waiting only for the cases the next figure needs (and reading files
-** itself while it waits).
+** Phases: (1) every figure section is parsed and validated into an fspec
+** (errors name file, line and key; nothing is read yet); (2) the selected
+** figures are split into groups that share no case (partition) and each group
+** goes to a worker: this process, plus forked children when jobs > 1; (3) a
+** worker queues the trajectories its figures need for reader threads, which
+** parse only the needed columns into arrays, and draws its figures in order,
+** waiting only for the cases the next figure needs (and reading queued files
+** itself while it waits). Children send their per-figure results and
+** warnings back as text lines on a pipe; the parent assembles everything in
+** declaration order.
 */
 #include "figures.h"
 
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/types.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <pango/pango.h>
@@ -749,6 +756,58 @@ typedef struct cache {
 } cache;
 
 /*
+** Decimal number at s (the CSV writer's "%.9g"-style output): returns the end
+** of the number and *out, or NULL when s needs strtod (nan, inf, hex, a huge
+** exponent). Up to 19 significant digits are kept; with an exponent of at most
+** 22 the result is correctly rounded (one exact power of ten), beyond that it
+** is within a few ulp, which no plot can show.
+*/
+static const char *fast_num(const char *s, double *out)
+{
+    static const double P10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                   1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                   1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    const char *p = s;
+    int neg = 0, nd = 0, ex = 0, any = 0;
+    if (*p == '-' || *p == '+') neg = *p++ == '-';
+    unsigned long long m = 0;
+    for (; *p >= '0' && *p <= '9'; p++, any = 1) {
+        if (nd < 19) {
+            m = m * 10 + (unsigned)(*p - '0');
+            nd += m != 0;
+        } else {
+            ex++;
+        }
+    }
+    if (*p == '.')
+        for (p++; *p >= '0' && *p <= '9'; p++, any = 1)
+            if (nd < 19) {
+                m = m * 10 + (unsigned)(*p - '0');
+                nd += m != 0;
+                ex--;
+            }
+    if (!any) return NULL;
+    if (*p == 'e' || *p == 'E') {
+        const char *q = p + 1;
+        int eneg = 0, e = 0, ed = 0;
+        if (*q == '-' || *q == '+') eneg = *q++ == '-';
+        for (; *q >= '0' && *q <= '9'; q++, ed++)
+            if (e < 10000) e = e * 10 + (*q - '0');
+        if (!ed) return NULL;
+        ex += eneg ? -e : e;
+        p = q;
+    }
+    if (ex < -300 || ex > 300 || nd > 18) return NULL;
+    double v = (double)m;
+    if (ex >= 0)
+        v = ex <= 22 ? v * P10[ex] : v * pow(10, ex);
+    else
+        v = ex >= -22 ? v / P10[-ex] : v / pow(10, -ex);
+    *out = neg ? -v : v;
+    return p;
+}
+
+/*
 ** Parses the needed columns of one trajectory.csv. The header and the first
 ** data row go through sl_table_parse (the strict reader: names, quoting,
 ** BOM); the remaining rows are split on commas and only the needed fields are
@@ -811,8 +870,13 @@ static int parse_traj(const char *path, const char *text, size_t len, centry *ce
         q = p;
         for (;;) {
             if (f < ncols && map[f] >= 0) {
-                char *ne;
-                double v = strtod(q, &ne);
+                double v;
+                const char *ne = fast_num(q, &v);
+                if (!ne) {
+                    char *se;
+                    v = strtod(q, &se);
+                    ne = se;
+                }
                 const char *t = ne;
                 while (*t == ' ' || *t == '\t') t++;
                 if (ne == q || (*t != ',' && *t != '\n' && *t != '\r' && *t)) {
@@ -939,10 +1003,32 @@ static const mcase *find_mcase(const mcase *m, int nm, const char *id)
     return NULL;
 }
 
+/* What every drawing worker shares (read-only). */
+typedef struct job {
+    const char *run_dir;
+    const scenario *s;
+    const fspec *fs;
+    int nf;
+    const mcase *m;
+    int nm;
+    double dpi, t0;
+    int pdf;
+    int nthreads; /* reader threads per worker */
+} job;
+
+/* What drawing one figure produced, filled by the worker that drew it. */
+typedef struct fres {
+    int done; /* every file of the figure written */
+    int w, h;
+    double ms;
+    wlist warn;
+} fres;
+
 /* Draws one panel's series. Returns -1 with e only for plot.h errors. */
-static int draw_panel(const scenario *s, const fspec *f, int pi, plot_panel *pp, cache *c,
-                      const mcase *m, int nm, wlist *w, int *nwarn, sl_err *e)
+static int draw_panel(const job *J, const fspec *f, int pi, plot_panel *pp, cache *c, fres *fr,
+                      sl_err *e)
 {
+    const scenario *s = J->s;
     const pspec *p = &f->p[pi];
     if (plot_panel_set_title(pp, p->title, e) || plot_panel_set_xlabel(pp, p->xlabel, e) ||
         plot_panel_set_ylabel(pp, p->ylabel, e) || plot_panel_set_letter(pp, p->letter, e))
@@ -954,7 +1040,7 @@ static int draw_panel(const scenario *s, const fspec *f, int pi, plot_panel *pp,
     for (int k = 0; k < p->ns; k++) {
         const sspec *q = &p->ser[k];
         const char *id = s->cases[q->ci].id;
-        const mcase *mc = find_mcase(m, nm, id);
+        const mcase *mc = find_mcase(J->m, J->nm, id);
         const double *x = NULL, *y = NULL;
         size_t n = 0;
         char *why = NULL;
@@ -981,9 +1067,10 @@ static int draw_panel(const scenario *s, const fspec *f, int pi, plot_panel *pp,
             }
         }
         if (why) {
-            wadd(w, sl_aprintf("figure.%s: %s: drawn as no data", f->name, why));
+            for (char *t = why; *t; t++)
+                if (*t == '\n' || *t == '\r') *t = ' ';
+            wadd(&fr->warn, sl_aprintf("figure.%s: %s: drawn as no data", f->name, why));
             free(why);
-            (*nwarn)++;
             x = y = NULL;
             n = 0;
         }
@@ -1020,7 +1107,7 @@ static int draw_panel(const scenario *s, const fspec *f, int pi, plot_panel *pp,
     return 0;
 }
 
-/* Prefixes e->msg with "figure.NAME: " when it does not name a file yet. */
+/* Prefixes e->msg with "figure.NAME: ". */
 static int fig_fail(sl_err *e, const fspec *f)
 {
     char tmp[sizeof e->msg];
@@ -1031,63 +1118,92 @@ static int fig_fail(sl_err *e, const fspec *f)
     return -1;
 }
 
-static void add_file(fig_result *r, const char *rel)
-{
-    if (!r) return;
-    r->files = sl_reallocarray(r->files, (size_t)r->nfiles + 1, sizeof *r->files);
-    r->files[r->nfiles++] = sl_strdup(rel);
-}
+static const char *const EXT[3] = {"png", "svg", "pdf"};
 
-static int render_fig(const char *run_dir, const scenario *s, const fspec *f, double dpi,
-                      const fig_opts *o, cache *c, const mcase *m, int nm, wlist *w,
-                      fig_result *r, sl_err *e)
+/* Draws figure f and writes its files (atomically, by plot.h). */
+static int render_fig(const job *J, const fspec *f, cache *c, fres *fr, sl_err *e)
 {
     double t0 = sl_wall_time();
-    int wpx = (int)lround(f->w_in * dpi), hpx = (int)lround(f->h_in * dpi);
-    plot_fig *pf = plot_fig_new(f->rows, f->cols, wpx, hpx, dpi / 100.0, e);
+    int wpx = (int)lround(f->w_in * J->dpi), hpx = (int)lround(f->h_in * J->dpi);
+    plot_fig *pf = plot_fig_new(f->rows, f->cols, wpx, hpx, J->dpi / 100.0, e);
     if (!pf) return fig_fail(e, f);
-    int nwarn = 0, rc = 0;
+    int rc = 0;
     for (int pi = 0; pi < f->rows * f->cols && rc == 0; pi++)
-        rc = draw_panel(s, f, pi, plot_fig_panel(pf, pi / f->cols, pi % f->cols), c, m, nm, w,
-                        &nwarn, e);
+        rc = draw_panel(J, f, pi, plot_fig_panel(pf, pi / f->cols, pi % f->cols), c, fr, e);
     if (rc) {
         plot_fig_free(&pf);
         return fig_fail(e, f);
     }
-    fig_item *it = NULL;
-    if (r) {
-        r->figs = sl_reallocarray(r->figs, (size_t)r->nfigs + 1, sizeof *r->figs);
-        it = &r->figs[r->nfigs++];
-        memset(it, 0, sizeof *it);
-        copy_str(it->name, sizeof it->name, f->name);
-        it->title = sl_strdup(f->title);
-        it->caption = sl_strdup(f->caption);
-        it->width_px = plot_fig_width(pf);
-        it->height_px = plot_fig_height(pf);
-        it->nwarnings = nwarn;
-    }
-    static const char *const EXT[3] = {"png", "svg", "pdf"};
-    for (int k = 0; k < 3 && rc == 0; k++) {
-        if (k == 2 && !(o && o->pdf)) break;
+    fr->w = plot_fig_width(pf);
+    fr->h = plot_fig_height(pf);
+    for (int k = 0; k < (J->pdf ? 3 : 2) && rc == 0; k++) {
         char *rel = sl_aprintf("figures/%s.%s", f->name, EXT[k]);
-        char *path = sl_path_join(run_dir, rel);
-        if (!path) {
+        char *path = sl_path_join(J->run_dir, rel);
+        if (!path)
             rc = sl_seterr(e, SL_EXIT_INPUT, "figure.%s: bad output path %s", f->name, rel);
-        } else {
+        else
             rc = k == 0 ? plot_fig_write_png(pf, path, e)
                : k == 1 ? plot_fig_write_svg(pf, path, e)
                         : plot_fig_write_pdf(pf, path, e);
-            if (rc == 0) {
-                add_file(r, rel);
-                if (it) *(k == 0 ? &it->png : k == 1 ? &it->svg : &it->pdf) = sl_strdup(rel);
-            }
-        }
         free(path);
         free(rel);
     }
     plot_fig_free(&pf);
-    if (it) it->render_ms = 1000 * (sl_wall_time() - t0);
+    fr->done = rc == 0;
+    fr->ms = 1000 * (sl_wall_time() - t0);
     if (rc && !e->code) e->code = SL_EXIT_INPUT;
+    return rc;
+}
+
+/* Draws the figures i with owner[i] == me: queues their trajectories for
+** J->nthreads reader threads, draws in declaration order as the data arrives,
+** then frees the data. Stops at the first error (returned with e). */
+static int run_worker(const job *J, const int *owner, int me, fres *res, int *ntab,
+                      double *read_s, sl_err *e)
+{
+    const scenario *s = J->s;
+    cache c = {.run_dir = J->run_dir, .s = s, .t0 = J->t0};
+    c.ent = sl_calloc((size_t)s->ncases + 1, sizeof *c.ent);
+    c.queue = sl_calloc((size_t)s->ncases + 1, sizeof *c.queue);
+    pthread_mutex_init(&c.mu, NULL);
+    pthread_cond_init(&c.cv, NULL);
+    for (int i = 0; i < J->nf; i++) {
+        if (owner[i] != me) continue;
+        const fspec *f = &J->fs[i];
+        for (int pi = 0; pi < f->rows * f->cols; pi++)
+            for (int k = 0; k < f->p[pi].ns; k++) {
+                int ci = f->p[pi].ser[k].ci;
+                const mcase *mc = find_mcase(J->m, J->nm, s->cases[ci].id);
+                if (!mc || !mc->ok) continue;
+                c.ent[ci].need[GB_T] = 1;
+                c.ent[ci].need[f->p[pi].ser[k].col] = 1;
+                if (c.ent[ci].queued) continue;
+                c.ent[ci].queued = 1;
+                c.queue[c.nq++] = ci;
+            }
+    }
+    int nthr = J->nthreads < c.nq ? J->nthreads : c.nq;
+    pthread_t th[MAX_READERS];
+    int started = 0;
+    for (int i = 0; i < nthr; i++)
+        if (pthread_create(&th[started], NULL, reader, &c) == 0) started++;
+    int rc = 0;
+    for (int i = 0; i < J->nf && rc == 0; i++)
+        if (owner[i] == me) rc = render_fig(J, &J->fs[i], &c, &res[i], e);
+    /* stop readers: drop what is still queued, then join */
+    pthread_mutex_lock(&c.mu);
+    c.next = c.nq;
+    pthread_mutex_unlock(&c.mu);
+    for (int i = 0; i < started; i++) pthread_join(th[i], NULL);
+    for (int i = 0; i < s->ncases; i++) {
+        *ntab += c.ent[i].usable;
+        for (int g = 0; g < GB_NCOLS; g++) free(c.ent[i].v[g]);
+    }
+    if (c.t_read > *read_s) *read_s = c.t_read;
+    pthread_mutex_destroy(&c.mu);
+    pthread_cond_destroy(&c.cv);
+    free(c.ent);
+    free(c.queue);
     return rc;
 }
 
@@ -1095,6 +1211,144 @@ static int cpu_count(void)
 {
     long n = sysconf(_SC_NPROCESSORS_ONLN);
     return n < 1 ? 1 : n > MAX_READERS ? MAX_READERS : (int)n;
+}
+
+/* Splits the selected figures (fs[i].rows > 0) among at most nw workers so that
+** figures sharing a case stay together (each trajectory is then read by one
+** process only), balancing an estimate of the work; owner[i] = worker or -1.
+** Returns the number of workers used. */
+static int partition(const fspec *fs, int nf, int ncases, int nw, int *owner)
+{
+    int *comp = sl_malloc(sizeof *comp * (size_t)(nf + 1));
+    int *first = sl_malloc(sizeof *first * (size_t)(ncases + 1));
+    for (int c = 0; c < ncases; c++) first[c] = -1;
+    for (int i = 0; i < nf; i++) comp[i] = i;
+    for (int i = 0; i < nf; i++) {
+        if (!fs[i].rows) continue;
+        for (int pi = 0; pi < fs[i].rows * fs[i].cols; pi++)
+            for (int k = 0; k < fs[i].p[pi].ns; k++) {
+                int ci = fs[i].p[pi].ser[k].ci;
+                if (first[ci] < 0) {
+                    first[ci] = i;
+                    continue;
+                }
+                int a = i, b = first[ci];
+                while (comp[a] != a) a = comp[a];
+                while (comp[b] != b) b = comp[b];
+                if (a != b) comp[a > b ? a : b] = a < b ? a : b;
+            }
+    }
+    /* cost of each component: drawing (per figure and series) plus reading */
+    double *cost = sl_calloc((size_t)(nf + 1), sizeof *cost);
+    for (int i = 0; i < nf; i++) {
+        if (!fs[i].rows) continue;
+        int r = i;
+        while (comp[r] != r) r = comp[r];
+        comp[i] = r;
+        cost[r] += 10;
+        for (int pi = 0; pi < fs[i].rows * fs[i].cols; pi++) cost[r] += 2.0 * fs[i].p[pi].ns;
+    }
+    for (int c = 0; c < ncases; c++)
+        if (first[c] >= 0) cost[comp[first[c]]] += 4;
+    double load[MAX_READERS] = {0};
+    int *wof = sl_malloc(sizeof *wof * (size_t)(nf + 1));
+    for (int i = 0; i < nf; i++) wof[i] = -1;
+    int used = 0;
+    for (;;) { /* largest unassigned component to the least loaded worker */
+        int best = -1;
+        for (int i = 0; i < nf; i++)
+            if (fs[i].rows && comp[i] == i && wof[i] < 0 && (best < 0 || cost[i] > cost[best]))
+                best = i;
+        if (best < 0) break;
+        int w = 0;
+        for (int k = 1; k < nw; k++)
+            if (load[k] < load[w]) w = k;
+        wof[best] = w;
+        load[w] += cost[best];
+        if (w + 1 > used) used = w + 1;
+    }
+    for (int i = 0; i < nf; i++) owner[i] = fs[i].rows ? wof[comp[i]] : -1;
+    free(wof);
+    free(cost);
+    free(first);
+    free(comp);
+    return used;
+}
+
+/* Child side: the results of worker `me` as lines on fd, then _exit. Lines:
+** "F i done w h ms", "W i message", "T ntables read_s", "E code message". */
+static void child_report(int fd, const job *J, const int *owner, int me, const fres *res,
+                         int ntab, double read_s, int rc, const sl_err *e)
+{
+    sl_buf b = {0};
+    for (int i = 0; i < J->nf; i++) {
+        if (owner[i] != me) continue;
+        sl_buf_printf(&b, "F %d %d %d %d %.3f\n", i, res[i].done, res[i].w, res[i].h, res[i].ms);
+        for (int k = 0; k < res[i].warn.n; k++) sl_buf_printf(&b, "W %d %s\n", i, res[i].warn.v[k]);
+    }
+    sl_buf_printf(&b, "T %d %.6f\n", ntab, read_s);
+    if (rc) {
+        char msg[sizeof e->msg];
+        copy_str(msg, sizeof msg, e->msg);
+        for (char *t = msg; *t; t++)
+            if (*t == '\n') *t = ' ';
+        sl_buf_printf(&b, "E %d %s\n", e->code ? e->code : SL_EXIT_INPUT, msg);
+    }
+    size_t off = 0;
+    while (off < b.len) {
+        ssize_t k = write(fd, b.data + off, b.len - off);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0) break;
+        off += (size_t)k;
+    }
+    _exit(rc ? 1 : 0);
+}
+
+/* Parent side: reads a child's lines into res; returns -1 with e on "E". */
+static int child_collect(int fd, pid_t pid, int nf, fres *res, int *ntab, double *read_s,
+                         sl_err *e)
+{
+    sl_buf b = {0};
+    char chunk[65536];
+    for (;;) {
+        ssize_t k = read(fd, chunk, sizeof chunk);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0) break;
+        sl_buf_put(&b, chunk, (size_t)k);
+    }
+    sl_buf_put(&b, "", 1);
+    close(fd);
+    int status = 0, rc = 0, seen_t = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    for (char *line = b.data; line && *line;) {
+        char *nl = strchr(line, '\n');
+        if (nl) *nl = 0;
+        int i = -1, n = 0, done = 0, w = 0, h = 0;
+        double ms = 0;
+        if (line[0] == 'F' && sscanf(line, "F %d %d %d %d %lf", &i, &done, &w, &h, &ms) == 5 &&
+            i >= 0 && i < nf) {
+            res[i].done = done;
+            res[i].w = w;
+            res[i].h = h;
+            res[i].ms = ms;
+        } else if (line[0] == 'W' && sscanf(line, "W %d %n", &i, &n) == 1 && i >= 0 && i < nf) {
+            wadd(&res[i].warn, sl_strdup(line + n));
+        } else if (line[0] == 'T' && sscanf(line, "T %d %lf", &i, &ms) == 2) {
+            *ntab += i;
+            if (ms > *read_s) *read_s = ms;
+            seen_t = 1;
+        } else if (line[0] == 'E' && sscanf(line, "E %d %n", &i, &n) == 1) {
+            rc = sl_seterr(e, i, "%s", line + n);
+        }
+        line = nl ? nl + 1 : NULL;
+    }
+    sl_buf_free(&b);
+    if (rc == 0 && (!seen_t || !WIFEXITED(status) || WEXITSTATUS(status) != 0))
+        rc = sl_seterr(e, SL_EXIT_INPUT, "figures: a drawing process failed (%s %d)",
+                       WIFSIGNALED(status) ? "signal" : "status",
+                       WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status));
+    return rc;
 }
 
 int fig_render_all(const char *run_dir, const scenario *s, const fig_opts *o, fig_result *r,
@@ -1144,61 +1398,89 @@ int fig_render_all(const char *run_dir, const scenario *s, const fig_opts *o, fi
         return rc;
     }
 
-    /* phase 2: queue the trajectories in the order the figures need them */
-    cache c = {.run_dir = run_dir, .s = s, .t0 = t0};
-    c.ent = sl_calloc((size_t)s->ncases + 1, sizeof *c.ent);
-    c.queue = sl_calloc((size_t)s->ncases + 1, sizeof *c.queue);
-    pthread_mutex_init(&c.mu, NULL);
-    pthread_cond_init(&c.cv, NULL);
-    for (int i = 0; i < nf; i++)
-        for (int pi = 0; pi < fs[i].rows * fs[i].cols; pi++)
-            for (int k = 0; k < fs[i].p[pi].ns; k++) {
-                int ci = fs[i].p[pi].ser[k].ci;
-                const mcase *mc = find_mcase(m, nm, s->cases[ci].id);
-                if (!mc || !mc->ok) continue;
-                c.ent[ci].need[GB_T] = 1;
-                c.ent[ci].need[fs[i].p[pi].ser[k].col] = 1;
-                if (c.ent[ci].queued) continue;
-                c.ent[ci].queued = 1;
-                c.queue[c.nq++] = ci;
+    /* phases 2 and 3: workers (this process and forked children) read and draw
+    ** groups of figures that share no case; each uses reader threads */
+    int ncpu = cpu_count();
+    int nw = o && o->jobs > 0 ? (o->jobs > MAX_READERS ? MAX_READERS : o->jobs) : ncpu;
+    int *owner = sl_malloc(sizeof *owner * (size_t)nf);
+    nw = partition(fs, nf, s->ncases, nw, owner);
+    job J = {.run_dir = run_dir, .s = s, .fs = fs, .nf = nf, .m = m, .nm = nm, .dpi = dpi,
+             .t0 = t0, .pdf = o && o->pdf};
+    J.nthreads = ncpu / nw > 1 ? ncpu / nw : 1;
+    fres *res = sl_calloc((size_t)nf, sizeof *res);
+    pid_t pid[MAX_READERS];
+    int fd[MAX_READERS], local[MAX_READERS] = {0}, ntab = 0;
+    double read_s = 0;
+    fflush(NULL);
+    for (int w = 1; w < nw; w++) { /* children before any thread or font of ours */
+        int pfd[2];
+        pid[w] = -1;
+        if (pipe(pfd) == 0) {
+            pid[w] = fork();
+            if (pid[w] == 0) {
+                close(pfd[0]);
+                int cnt = 0;
+                double crd = 0;
+                sl_err ce = {0};
+                int crc = run_worker(&J, owner, w, res, &cnt, &crd, &ce);
+                child_report(pfd[1], &J, owner, w, res, cnt, crd, crc, &ce);
             }
-    int nthr = o && o->jobs > 0 ? (o->jobs > MAX_READERS ? MAX_READERS : o->jobs) : cpu_count();
-    if (nthr > c.nq) nthr = c.nq;
-    pthread_t th[MAX_READERS];
-    int started = 0;
-    for (int i = 0; i < nthr; i++)
-        if (pthread_create(&th[started], NULL, reader, &c) == 0) started++;
-
-    /* phase 3: draw */
-    wlist w = {0};
-    for (int i = 0; i < nf && rc == 0; i++) {
-        if (fs[i].rows == 0) continue;
-        rc = render_fig(run_dir, s, &fs[i], dpi, o, &c, m, nm, &w, r, e);
+            close(pfd[1]);
+            fd[w] = pfd[0];
+            if (pid[w] < 0) close(pfd[0]);
+        }
+        local[w] = pid[w] < 0; /* no process: drawn here after our own share */
     }
-    /* stop readers: drop what is still queued, then join */
-    pthread_mutex_lock(&c.mu);
-    c.next = c.nq;
-    pthread_mutex_unlock(&c.mu);
-    for (int i = 0; i < started; i++) pthread_join(th[i], NULL);
-    int ntab = 0;
-    for (int i = 0; i < s->ncases; i++) {
-        ntab += c.ent[i].usable;
-        for (int g = 0; g < GB_NCOLS; g++) free(c.ent[i].v[g]);
+    rc = run_worker(&J, owner, 0, res, &ntab, &read_s, e);
+    for (int w = 1; w < nw; w++) {
+        sl_err we = {0};
+        int wrc = local[w] ? (rc ? 0 : run_worker(&J, owner, w, res, &ntab, &read_s, &we))
+                           : child_collect(fd[w], pid[w], nf, res, &ntab, &read_s, &we);
+        if (wrc && rc == 0) {
+            *e = we;
+            rc = -1;
+        }
+    }
+
+    /* results in declaration order, whoever drew them */
+    for (int i = 0; i < nf; i++) {
+        if (owner[i] < 0) continue;
+        if (r) {
+            for (int k = 0; k < res[i].warn.n; k++) {
+                r->warnings = sl_reallocarray(r->warnings, (size_t)r->nwarnings + 1,
+                                              sizeof *r->warnings);
+                r->warnings[r->nwarnings++] = res[i].warn.v[k];
+                res[i].warn.v[k] = NULL;
+            }
+        }
+        if (r && res[i].done) {
+            r->figs = sl_reallocarray(r->figs, (size_t)r->nfigs + 1, sizeof *r->figs);
+            fig_item *it = &r->figs[r->nfigs++];
+            memset(it, 0, sizeof *it);
+            copy_str(it->name, sizeof it->name, fs[i].name);
+            it->title = sl_strdup(fs[i].title);
+            it->caption = sl_strdup(fs[i].caption);
+            it->width_px = res[i].w;
+            it->height_px = res[i].h;
+            it->nwarnings = res[i].warn.n;
+            it->render_ms = res[i].ms;
+            for (int k = 0; k < (J.pdf ? 3 : 2); k++) {
+                char *rel = sl_aprintf("figures/%s.%s", fs[i].name, EXT[k]);
+                r->files = sl_reallocarray(r->files, (size_t)r->nfiles + 1, sizeof *r->files);
+                r->files[r->nfiles++] = sl_strdup(rel);
+                *(k == 0 ? &it->png : k == 1 ? &it->svg : &it->pdf) = rel;
+            }
+        }
+        free_items(res[i].warn.v, res[i].warn.n);
+        free(res[i].warn.v);
     }
     if (r) {
-        r->warnings = w.v;
-        r->nwarnings = w.n;
         r->ntables = ntab;
-        r->read_s = c.t_read;
+        r->read_s = read_s;
         r->wall_s = sl_wall_time() - t0;
-    } else {
-        free_items(w.v, w.n);
-        free(w.v);
     }
-    pthread_mutex_destroy(&c.mu);
-    pthread_cond_destroy(&c.cv);
-    free(c.ent);
-    free(c.queue);
+    free(res);
+    free(owner);
     for (int i = 0; i < nf; i++) fspec_free(&fs[i]);
     free(fs);
     free(m);

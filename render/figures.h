@@ -38,9 +38,15 @@
 ** has no trajectory, an unreadable trajectory, or a series without a finite
 ** value: the series is drawn as "no data" and a warning is recorded.
 **
-** Trajectories are read once per run directory call (shared by all figures),
-** by worker threads while the main thread draws; drawing itself is serial
-** (plot.h is not thread-safe).
+** Speed. Each trajectory is read once per call, and only its needed columns.
+** Figures are grouped so that groups share no case; with jobs > 1 the groups
+** are drawn in parallel by forked worker processes (plot.h is not
+** thread-safe, so parallel drawing needs processes), each reading its files
+** with threads while it draws; results come back through a pipe and are
+** reported in declaration order whoever drew them. The fork happens before
+** this call starts a thread or touches a font; the caller must not have other
+** threads busy in Pango/fontconfig at that moment (jobs = 1 draws everything
+** in the calling process).
 */
 #ifndef SL_FIGURES_H
 #define SL_FIGURES_H
@@ -60,7 +66,7 @@ typedef struct fig_opts {
     double dpi;       /* PNG pixels per inch; <= 0: FIG_DEFAULT_DPI. Fonts and lines
                       ** keep their size in points, so the PNG just gets sharper. */
     int pdf;          /* also write NAME.pdf */
-    int jobs;         /* trajectory reader threads; <= 0: one per CPU, at most 8 */
+    int jobs;         /* drawing processes; <= 0: one per CPU, at most 8; 1: no fork */
     int quiet;        /* fig_plot_dir: no warnings or summary on stderr */
     const char *only; /* draw only this figure ("fig08"); NULL: all */
 } fig_opts;
@@ -86,8 +92,8 @@ typedef struct fig_result {
     int nfiles;
     char **warnings;    /* "figure.fig08: case duration_0.5 failed in the run (...): drawn as no data" */
     int nwarnings;
-    int ntables;        /* trajectories read */
-    double read_s;      /* wall time until the last trajectory was parsed */
+    int ntables;        /* trajectories read (each once) */
+    double read_s;      /* wall time from the call until the last trajectory was parsed */
     double wall_s;      /* whole call */
 } fig_result;
 

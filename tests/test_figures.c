@@ -7,7 +7,8 @@
 ** bookkeeping; "no data" warnings for the failed and the NaN case instead of a
 ** crash; errors naming file, line, figure and key for an unknown key, signal,
 ** case, a bad value, a labels/series mismatch, a panel outside the layout;
-** nothing written when a declaration is bad; fig_plot_dir; a missing manifest.
+** nothing written when a declaration is bad; fig_plot_dir; a missing manifest;
+** figures drawn by several processes (results in order, a child's error).
 **
 ** Run from the repository root.
 */
@@ -424,6 +425,45 @@ static void test_truncated_csv(void **state)
     fig_result_free(&r);
 }
 
+/* Figures that share no case are drawn by separate processes (jobs = 3): the
+** results come back in declaration order with the children's warnings, and a
+** child's write error is the call's error. */
+static void test_parallel(void **state)
+{
+    (void)state;
+    static const char *FIGS = "[figure.p]\ncases = A\nsignals = output_rad_s\n"
+                              "[figure.q]\ncases = C\nsignals = output_rad_s\n"
+                              "[figure.r]\ncases = B, A\nsignals = planet2_rad_s\n"
+                              "[figure.t]\ncases = C\nsignals = planet2_rad_s\n";
+    make_run(FIGS);
+    sl_err e = {0};
+    fig_result r = {0};
+    fig_opts o = {.dpi = 40, .jobs = 3};
+    assert_int_equal(render(&o, &r, &e), 0);
+    assert_int_equal(r.nfigs, 4);
+    assert_string_equal(r.figs[0].name, "p");
+    assert_string_equal(r.figs[1].name, "q");
+    assert_string_equal(r.figs[2].name, "r");
+    assert_string_equal(r.figs[3].name, "t");
+    assert_int_equal(r.nfiles, 8);
+    assert_string_equal(r.files[2], "figures/q.png");
+    assert_int_equal(r.figs[1].width_px, 320);
+    assert_int_equal(r.nwarnings, 2);
+    assert_non_null(strstr(r.warnings[0], "figure.q: case C"));
+    assert_non_null(strstr(r.warnings[1], "figure.r: case B failed"));
+    assert_int_equal(r.ntables, 2); /* A by one worker, C by another: once each */
+    for (int i = 0; i < r.nfiles; i++) assert_true(exists(r.files[i]));
+    fig_result_free(&r);
+    /* a write error in the process that draws q */
+    make_run(FIGS);
+    char *d = sl_path_join(g_dir, "figures/q.png/x");
+    assert_int_equal(sl_mkdirs(d, &e), 0);
+    free(d);
+    assert_int_equal(render(&o, &r, &e), -1);
+    assert_non_null(strstr(e.msg, "q.png"));
+    fig_result_free(&r);
+}
+
 /* }========================================================================= */
 
 int main(void)
@@ -434,6 +474,7 @@ int main(void)
         cmocka_unit_test(test_no_data),        cmocka_unit_test(test_unknown_key),
         cmocka_unit_test(test_unknown_signal_case), cmocka_unit_test(test_bad_values),
         cmocka_unit_test(test_plot_dir),       cmocka_unit_test(test_truncated_csv),
+        cmocka_unit_test(test_parallel),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     rm_rf(g_dir);
