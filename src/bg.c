@@ -20,6 +20,7 @@ typedef struct node {
     double value;
     double x0;       /* initial speed (I) or displacement (C) */
     int hint;
+    const char *unit;  /* displacement unit of a C (NULL = rad) */
     bg_law *law;
     bg_signal sig;
     int has_sig;
@@ -244,6 +245,13 @@ int bg_set_initial(bg_graph *g, int id, double value, sl_err *e)
     if (!isfinite(value)) return sl_seterr(e, SL_EXIT_INPUT, "%s: initial value not finite",
                                            g->nodes[id].name);
     g->nodes[id].x0 = value;
+    return 0;
+}
+
+int bg_set_unit(bg_graph *g, int id, const char *unit, sl_err *e)
+{
+    if (id < 0 || id >= g->nn) return sl_seterr(e, SL_EXIT_INPUT, "unit on unknown node");
+    g->nodes[id].unit = unit;
     return 0;
 }
 
@@ -801,7 +809,7 @@ bg_prog *bg_compile(bg_graph *g, sl_err *e)
             p->csgn[iC] = sg;
             p->xnode[xi] = i;
             p->xname[xi] = sl_aprintf("q.%s", n->name);
-            p->xunit[xi] = "rad";
+            p->xunit[xi] = n->unit ? n->unit : "rad";
             p->x0[xi] = n->x0;
             p->dvar[xi] = FV(b);
             p->dsg[xi] = sg;

@@ -93,6 +93,9 @@ int bg_set_law(bg_graph *g, int node, bg_law *law, sl_err *e);
 int bg_set_signal(bg_graph *g, int node, bg_signal sig, sl_err *e);
 /* Initial state of an I (flow, i.e. speed) or a C (displacement). */
 int bg_set_initial(bg_graph *g, int node, double value, sl_err *e);
+/* Unit of a C element's displacement state (default "rad"; e.g. "m" for a
+** gear mesh deflection). The string is borrowed. */
+int bg_set_unit(bg_graph *g, int node, const char *unit, sl_err *e);
 /* Causality hint for an R without a law: 1 = prefer effort out (resistance),
 ** 2 = prefer flow out (conductance). */
 int bg_set_hint(bg_graph *g, int node, int hint, sl_err *e);

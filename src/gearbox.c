@@ -382,6 +382,7 @@ static void mesh(gbb *B, gb_model *M, int i, const int *jp, const double *cp, in
     L(B, z, r);
     snprintf(buf, sizeof buf, "K_m%d", i + 1);
     M->n_m[i] = N(B, BG_C, buf, M->D.k_mesh[i]);
+    if (!B->fail) bg_set_unit(B->g, M->n_m[i], "m", B->e); /* deflection on the line of action */
     L(B, r, M->n_m[i]);
     snprintf(buf, sizeof buf, "R_m%d", i + 1);
     int rd = N(B, BG_R, buf, M->D.c_mesh[i]);

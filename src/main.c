@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "export.h"
 #include "run.h"
 #include "scenario.h"
 
@@ -261,6 +262,7 @@ int main(int argc, char **argv)
     else if (strcmp(a.cmd, "plot") == 0) rc = cli_plot(&a);
     else if (strcmp(a.cmd, "animate") == 0) rc = cli_animate(&a);
     else if (strcmp(a.cmd, "compare") == 0) rc = cli_compare(&a);
+    else if (strcmp(a.cmd, "export") == 0) rc = cli_export(&a);
     else {
         fprintf(stderr, "shiftlab: unknown command '%s' (see shiftlab --help)\n", a.cmd);
         rc = SL_EXIT_INPUT;
