@@ -65,7 +65,9 @@ test: deps
 	@BIN=$(BIN) BUILD=$(BUILD) sh scripts/run-tests.sh $(TEST_BIN)
 
 check:
-	@$(MAKE) --no-print-directory test BUILD=build-asan OPT=-O1 \
+	@LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
+	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	$(MAKE) --no-print-directory test BUILD=build-asan OPT=-O1 \
 	    SANITIZE="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all"
 
 report: all

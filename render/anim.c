@@ -3,19 +3,27 @@
 ** overlay, PNG frames, animated WebP and the contact sheet.
 **
 ** Pipeline: a fixed pool of frame slots. The calling thread (GL context) takes a
-** free slot, renders frame k into it and marks it RENDERED. Worker threads take
-** rendered slots, draw the overlay, encode the PNG, copy a thumbnail into the
-** contact sheet if k is one of its 12 frames, and mark it OVERLAID. The WebP
-** thread takes slots strictly in frame order once OVERLAID, feeds
-** WebPAnimEncoderAdd and frees the slot. One mutex and one condition variable
-** guard all slot states; the first error wins and stops everybody.
+** free slot, renders frame k into it and marks it RENDERED. GL renders only the
+** rectangle the gear set can reach (scene_bounds, a third of a 1280x720 frame).
+** Worker threads take rendered slots, compose the frame (the base layer --
+** background plus the static overlay, drawn once -- with the GL crop pasted
+** in and only the changing overlay text and cursor drawn), encode the PNG,
+** copy a thumbnail into the contact sheet if k is one of its 12 frames, make
+** the half-size WebP copy and mark it OVERLAID. The WebP thread takes slots
+** strictly in frame order once OVERLAID, feeds WebPAnimEncoderAdd and frees
+** the slot. One mutex and one condition variable guard all slot states; the
+** first error wins and stops everybody.
 **
-** Encoding choices: PNG as RGB (no alpha), zlib level 2 with the SUB filter
-** (on these images level 2 + SUB is about 3x faster than the default level 6 +
-** adaptive filtering for ~15 % larger files). WebP lossy quality 80 at 640 px
-** wide: lossless 1280x720 frames of shaded gears cost ~0.5 MB each (>100 MB for
-** the animation), while the 640 px lossy version is small enough to embed in
-** the HTML report and still shows every tooth.
+** Encoding choices (measured on these frames, CPU time per 1280x720 frame):
+** PNG as RGB (no alpha) with the NONE filter: the flat background makes every
+** other filter both slower and larger (level 2: NONE 8.9 ms / 170 kB, SUB
+** 10.9 ms / 203 kB; level 6: NONE 19.7 ms / 142 kB). Default level 6: the
+** pipeline is bound by the GL stage, so on 2 cores level 6 costs ~5 % of the
+** frame rate (39.5 -> 37 frames/s) for 18 % smaller frames. WebP
+** lossy quality 80 at 640 px wide, method 0 (4.6 ms and 12.6 kB per frame;
+** method 3: 11.4 ms, 9.9 kB): lossless 1280x720 frames of shaded gears cost
+** ~0.5 MB each, while the 640 px lossy version is small enough to embed in the
+** HTML report and still shows every tooth.
 */
 #include "anim.h"
 
@@ -45,6 +53,10 @@
 #define SHEET_COLS 4
 #define SHEET_ROWS 3
 #define CHART_PTS 480
+/* Segments per involute flank of the rendered outlines (plus one segment per
+** tip half, fillet and root half arc): about 12 points per tooth, which at
+** 720p (15 px per tooth) cannot be told from 30. */
+#define ANIM_FLANK_RES 2
 
 /* {====================================================================
 ** Defaults, time base, angles
@@ -58,7 +70,7 @@ void anim_opts_default(anim_opts *o)
     o->height = 720;
     long n = sysconf(_SC_NPROCESSORS_ONLN);
     o->threads = n > 0 ? (int)n : 1;
-    o->png_level = 2;
+    o->png_level = 6;
     o->webp_quality = 80;
     o->webp_width = 640;
     o->write_frames = 1;
@@ -264,7 +276,8 @@ static int write_png_bgra(const char *path, const unsigned char *px, int w, int 
     }
     png_init_io(png, a.fp);
     png_set_compression_level(png, level);
-    png_set_filter(png, 0, level == 0 ? PNG_FILTER_NONE : PNG_FILTER_SUB);
+    png_set_filter(png, 0, PNG_FILTER_NONE);
+    png_set_compression_buffer_size(png, 1 << 17);
     png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, 8, PNG_COLOR_TYPE_RGB,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
@@ -353,11 +366,20 @@ static void text(cairo_t *cr, double x, double y, const char *s)
     cairo_show_text(cr, s);
 }
 
-static void draw_overlay(unsigned char *px, int w, int h, double t, const ovl_data *d,
-                         const fonts *f)
+/* Overlay layers: the panels, labels, chart axes and curve never change
+** (OVL_STATIC, drawn once into the base frame); the time, state, values and
+** the chart cursor do (OVL_DYNAMIC, drawn on every frame over the static
+** layer). Both layers come from this one routine so the layout stays in one
+** place; drawing both in one call gives the same picture. */
+enum { OVL_STATIC = 1, OVL_DYNAMIC = 2 };
+
+/* Right edge of the overlay panels in pixels for an image of height h. */
+static double ovl_extent(int h) { return (22 + 372 + 2) * h / 720.0; }
+
+static void overlay_cr(cairo_t *cr, int h, double t, const ovl_data *d, const fonts *f,
+                       int layers)
 {
-    cairo_surface_t *s = cairo_image_surface_create_for_data(px, CAIRO_FORMAT_ARGB32, w, h, w * 4);
-    cairo_t *cr = cairo_create(s);
+    int st_ = layers & OVL_STATIC, dy = layers & OVL_DYNAMIC;
     cairo_font_options_t *fo = cairo_font_options_create();
     cairo_font_options_set_hint_style(fo, CAIRO_HINT_STYLE_NONE);
     cairo_font_options_set_hint_metrics(fo, CAIRO_HINT_METRICS_OFF);
@@ -374,25 +396,30 @@ static void draw_overlay(unsigned char *px, int w, int h, double t, const ovl_da
     double wo = tr->output ? interp(tr->t, tr->output, n, t) : wr;
     double slip = tr->slip ? interp(tr->t, tr->slip, n, t) : wr - wc;
     double tq = interp(tr->t, tr->clutch_torque, n, t);
-    anim_state st = anim_classify(ws, wc, slip, tq, d->torque_eps);
+    anim_state state = anim_classify(ws, wc, slip, tq, d->torque_eps);
 
     double x0 = 22, y0 = 22, pw = 372;
-    panel(cr, x0, y0, pw, 408, 10);
     char buf[160];
-    cairo_set_source_rgb(cr, 0.85, 0.87, 0.92);
-    use_font(cr, f, 1, 17);
-    text(cr, x0 + 16, y0 + 30, "Double-pinion planetary upshift");
-    use_font(cr, f, 0, 15);
-    cairo_set_source_rgb(cr, 0.70, 0.73, 0.80);
-    text(cr, x0 + 16, y0 + 52, "sun in \xe2\x80\xa2 ring out \xe2\x80\xa2 clutch ring\xe2\x86\x94" "carrier");
-    use_font(cr, f, 1, 30);
-    cairo_set_source_rgb(cr, 1, 1, 1);
-    snprintf(buf, sizeof buf, "t = %.3f s", t);
-    text(cr, x0 + 16, y0 + 94, buf);
-    static const double SC[3][3] = {{0.45, 0.70, 1.0}, {1.0, 0.62, 0.20}, {0.40, 0.90, 0.45}};
-    cairo_set_source_rgb(cr, SC[st][0], SC[st][1], SC[st][2]);
-    use_font(cr, f, 1, 24);
-    text(cr, x0 + 16, y0 + 128, anim_state_name(st));
+    if (st_) {
+        panel(cr, x0, y0, pw, 408, 10);
+        cairo_set_source_rgb(cr, 0.85, 0.87, 0.92);
+        use_font(cr, f, 1, 17);
+        text(cr, x0 + 16, y0 + 30, "Double-pinion planetary upshift");
+        use_font(cr, f, 0, 15);
+        cairo_set_source_rgb(cr, 0.70, 0.73, 0.80);
+        text(cr, x0 + 16, y0 + 52,
+             "sun in \xe2\x80\xa2 ring out \xe2\x80\xa2 clutch ring\xe2\x86\x94" "carrier");
+    }
+    if (dy) {
+        use_font(cr, f, 1, 30);
+        cairo_set_source_rgb(cr, 1, 1, 1);
+        snprintf(buf, sizeof buf, "t = %.3f s", t);
+        text(cr, x0 + 16, y0 + 94, buf);
+        static const double SC[3][3] = {{0.45, 0.70, 1.0}, {1.0, 0.62, 0.20}, {0.40, 0.90, 0.45}};
+        cairo_set_source_rgb(cr, SC[state][0], SC[state][1], SC[state][2]);
+        use_font(cr, f, 1, 24);
+        text(cr, x0 + 16, y0 + 128, anim_state_name(state));
+    }
 
     struct { const char *name; double v; float c[3]; } rows[] = {
         {"sun (input)", ws, {0.93f, 0.68f, 0.18f}},
@@ -402,92 +429,118 @@ static void draw_overlay(unsigned char *px, int w, int h, double t, const ovl_da
     use_font(cr, f, 0, 16);
     double y = y0 + 162;
     for (int i = 0; i < 3; i++, y += 25) {
-        cairo_set_source_rgb(cr, rows[i].c[0], rows[i].c[1], rows[i].c[2]);
-        cairo_rectangle(cr, x0 + 16, y - 12, 12, 12);
-        cairo_fill(cr);
-        cairo_set_source_rgb(cr, 0.90, 0.91, 0.95);
-        text(cr, x0 + 36, y, rows[i].name);
-        snprintf(buf, sizeof buf, "%7.1f rad/s  %6.0f rpm", rows[i].v, rows[i].v * 30 / M_PI);
-        text(cr, x0 + 160, y, buf);
+        if (st_) {
+            cairo_set_source_rgb(cr, rows[i].c[0], rows[i].c[1], rows[i].c[2]);
+            cairo_rectangle(cr, x0 + 16, y - 12, 12, 12);
+            cairo_fill(cr);
+            cairo_set_source_rgb(cr, 0.90, 0.91, 0.95);
+            text(cr, x0 + 36, y, rows[i].name);
+        }
+        if (dy) {
+            cairo_set_source_rgb(cr, 0.90, 0.91, 0.95);
+            double v = fabs(rows[i].v) < 0.05 ? 0.0 : rows[i].v; /* no "-0.0" */
+            snprintf(buf, sizeof buf, "%7.1f rad/s  %6.0f rpm", v, v * 30 / M_PI);
+            text(cr, x0 + 160, y, buf);
+        }
     }
     y += 6;
     cairo_set_source_rgb(cr, 0.90, 0.91, 0.95);
-    snprintf(buf, sizeof buf, "clutch slip    %7.1f rad/s", slip);
-    text(cr, x0 + 16, y, buf);
+    if (dy) {
+        snprintf(buf, sizeof buf, "clutch slip    %7.1f rad/s", slip);
+        text(cr, x0 + 16, y, buf);
+    }
     y += 25;
-    snprintf(buf, sizeof buf, "clutch torque  %7.1f N\xc2\xb7m", tq);
-    text(cr, x0 + 16, y, buf);
+    if (dy) {
+        snprintf(buf, sizeof buf, "clutch torque  %7.1f N\xc2\xb7m", tq);
+        text(cr, x0 + 16, y, buf);
+    }
     y += 25;
-    /* planets legend */
-    cairo_set_source_rgb(cr, 0.20, 0.45, 0.90);
-    cairo_rectangle(cr, x0 + 16, y - 12, 12, 12);
-    cairo_fill(cr);
-    cairo_set_source_rgb(cr, 0.25, 0.75, 0.35);
-    cairo_rectangle(cr, x0 + 32, y - 12, 12, 12);
-    cairo_fill(cr);
-    cairo_set_source_rgb(cr, 0.80, 0.82, 0.88);
-    use_font(cr, f, 0, 14);
-    text(cr, x0 + 52, y, "inner / outer planets (P1 / P2)");
+    if (st_) { /* planets legend, both scales */
+        cairo_set_source_rgb(cr, 0.20, 0.45, 0.90);
+        cairo_rectangle(cr, x0 + 16, y - 12, 12, 12);
+        cairo_fill(cr);
+        cairo_set_source_rgb(cr, 0.25, 0.75, 0.35);
+        cairo_rectangle(cr, x0 + 32, y - 12, 12, 12);
+        cairo_fill(cr);
+        cairo_set_source_rgb(cr, 0.80, 0.82, 0.88);
+        use_font(cr, f, 0, 14);
+        text(cr, x0 + 52, y, "inner / outer planets (P1 / P2)");
+    }
     y += 30;
     cairo_set_source_rgb(cr, 0.98, 0.85, 0.45);
     use_font(cr, f, 0, 14);
-    snprintf(buf, sizeof buf, "time scale: %.3g simulated s per video s (\xc3\x97%.3g)",
-             d->time_scale, d->time_scale);
-    text(cr, x0 + 16, y, buf);
-    y += 21;
-    snprintf(buf, sizeof buf, "spin scale: \xc3\x97%.3g (shown angle / real angle)",
-             d->spin_scale);
-    text(cr, x0 + 16, y, buf);
-    y += 21;
-    snprintf(buf, sizeof buf, "sun shown at %.2f rev per video s (real %.0f rev/s)",
-             ws * d->spin_scale / d->time_scale / (2 * M_PI), ws / (2 * M_PI));
-    text(cr, x0 + 16, y, buf);
+    if (st_) {
+        snprintf(buf, sizeof buf, "time scale: %.3g simulated s per video s (\xc3\x97%.3g)",
+                 d->time_scale, d->time_scale);
+        text(cr, x0 + 16, y, buf);
+        snprintf(buf, sizeof buf, "spin scale: \xc3\x97%.3g (shown angle / real angle)",
+                 d->spin_scale);
+        text(cr, x0 + 16, y + 21, buf);
+    }
+    y += 42;
+    if (dy) {
+        snprintf(buf, sizeof buf, "sun shown at %.2f rev per video s (real %.0f rev/s)",
+                 ws * d->spin_scale / d->time_scale / (2 * M_PI), ws / (2 * M_PI));
+        text(cr, x0 + 16, y, buf);
+    }
 
     /* strip chart of the output speed with a cursor */
     double cx = x0, cy = 720 - 22 - 230, cw = pw, ch = 230;
-    panel(cr, cx, cy, cw, ch, 10);
     double gx = cx + 56, gy = cy + 34, gw = cw - 72, gh = ch - 74;
-    cairo_set_source_rgb(cr, 0.85, 0.87, 0.92);
-    use_font(cr, f, 1, 14);
-    text(cr, cx + 16, cy + 22, "output speed [rad/s]");
-    cairo_set_line_width(cr, 1);
-    cairo_set_source_rgb(cr, 0.35, 0.38, 0.45);
-    cairo_rectangle(cr, gx + 0.5, gy + 0.5, gw, gh);
-    cairo_stroke(cr);
     double lo = d->chart_min, hi = d->chart_max;
-    use_font(cr, f, 0, 12);
-    cairo_set_source_rgb(cr, 0.70, 0.73, 0.80);
-    for (int k = 0; k <= 2; k++) {
-        double v = lo + (hi - lo) * k / 2, yy = gy + gh - gh * k / 2.0;
-        snprintf(buf, sizeof buf, "%.0f", v);
+    if (st_) {
+        panel(cr, cx, cy, cw, ch, 10);
+        cairo_set_source_rgb(cr, 0.85, 0.87, 0.92);
+        use_font(cr, f, 1, 14);
+        text(cr, cx + 16, cy + 22, "output speed [rad/s]");
+        cairo_set_line_width(cr, 1);
+        cairo_set_source_rgb(cr, 0.35, 0.38, 0.45);
+        cairo_rectangle(cr, gx + 0.5, gy + 0.5, gw, gh);
+        cairo_stroke(cr);
+        use_font(cr, f, 0, 12);
+        cairo_set_source_rgb(cr, 0.70, 0.73, 0.80);
+        for (int k = 0; k <= 2; k++) {
+            double v = lo + (hi - lo) * k / 2, yy = gy + gh - gh * k / 2.0;
+            snprintf(buf, sizeof buf, "%.0f", v);
+            cairo_text_extents_t ex;
+            cairo_text_extents(cr, buf, &ex);
+            text(cr, gx - 6 - ex.x_advance, yy + 4, buf);
+        }
+        snprintf(buf, sizeof buf, "%.2f s", d->start);
+        text(cr, gx, gy + gh + 16, buf);
+        snprintf(buf, sizeof buf, "%.2f s", d->end);
         cairo_text_extents_t ex;
         cairo_text_extents(cr, buf, &ex);
-        text(cr, gx - 6 - ex.x_advance, yy + 4, buf);
+        text(cr, gx + gw - ex.x_advance, gy + gh + 16, buf);
+        cairo_set_source_rgb(cr, 0.62, 0.78, 1.0);
+        cairo_set_line_width(cr, 2);
+        for (int i = 0; i < CHART_PTS; i++) {
+            double xx = gx + gw * i / (CHART_PTS - 1.0);
+            double yy = gy + gh - gh * (d->chart_v[i] - lo) / (hi - lo);
+            if (i == 0) cairo_move_to(cr, xx, yy); else cairo_line_to(cr, xx, yy);
+        }
+        cairo_stroke(cr);
     }
-    snprintf(buf, sizeof buf, "%.2f s", d->start);
-    text(cr, gx, gy + gh + 16, buf);
-    snprintf(buf, sizeof buf, "%.2f s", d->end);
-    cairo_text_extents_t ex;
-    cairo_text_extents(cr, buf, &ex);
-    text(cr, gx + gw - ex.x_advance, gy + gh + 16, buf);
-    cairo_set_source_rgb(cr, 0.62, 0.78, 1.0);
-    cairo_set_line_width(cr, 2);
-    for (int i = 0; i < CHART_PTS; i++) {
-        double xx = gx + gw * i / (CHART_PTS - 1.0);
-        double yy = gy + gh - gh * (d->chart_v[i] - lo) / (hi - lo);
-        if (i == 0) cairo_move_to(cr, xx, yy); else cairo_line_to(cr, xx, yy);
+    if (dy) {
+        double u = (t - d->start) / (d->end - d->start);
+        double xc = gx + gw * (u < 0 ? 0 : u > 1 ? 1 : u);
+        cairo_set_source_rgb(cr, 1.0, 0.45, 0.35);
+        cairo_set_line_width(cr, 1.5);
+        cairo_move_to(cr, xc, gy);
+        cairo_line_to(cr, xc, gy + gh);
+        cairo_stroke(cr);
+        cairo_arc(cr, xc, gy + gh - gh * (wo - lo) / (hi - lo), 4, 0, 2 * M_PI);
+        cairo_fill(cr);
     }
-    cairo_stroke(cr);
-    double u = (t - d->start) / (d->end - d->start);
-    double xc = gx + gw * (u < 0 ? 0 : u > 1 ? 1 : u);
-    cairo_set_source_rgb(cr, 1.0, 0.45, 0.35);
-    cairo_set_line_width(cr, 1.5);
-    cairo_move_to(cr, xc, gy);
-    cairo_line_to(cr, xc, gy + gh);
-    cairo_stroke(cr);
-    cairo_arc(cr, xc, gy + gh - gh * (wo - lo) / (hi - lo), 4, 0, 2 * M_PI);
-    cairo_fill(cr);
+}
 
+/* Draws the overlay layers onto a BGRA (Cairo ARGB32) frame of w x h pixels. */
+static void draw_overlay(unsigned char *px, int w, int h, double t, const ovl_data *d,
+                         const fonts *f, int layers)
+{
+    cairo_surface_t *s = cairo_image_surface_create_for_data(px, CAIRO_FORMAT_ARGB32, w, h, w * 4);
+    cairo_t *cr = cairo_create(s);
+    overlay_cr(cr, h, t, d, f, layers);
     cairo_destroy(cr);
     cairo_surface_flush(s);
     cairo_surface_destroy(s);
@@ -501,9 +554,11 @@ static void draw_overlay(unsigned char *px, int w, int h, double t, const ovl_da
 
 enum { SLOT_FREE, SLOT_RENDERED, SLOT_BUSY, SLOT_OVERLAID };
 
+/* One frame in flight: the GL crop (box size), the composed full frame and
+** its WebP-sized copy. */
 typedef struct slot {
-    int state, frame;
-    unsigned char *px;
+    int state, frame, fresh;
+    unsigned char *crop, *px, *small;
 } slot;
 
 typedef struct pipe {
@@ -515,6 +570,9 @@ typedef struct pipe {
     sl_err err;
     /* shared read-only */
     int w, h;
+    int box[4];            /* where the GL crop goes in the frame */
+    int redraw_static;     /* the crop overlaps the overlay: redraw its static layer */
+    unsigned char *base;   /* background + static overlay layer, BGRA w x h */
     const anim_opts *o;
     const ovl_data *od;
     double *frame_t;
@@ -524,7 +582,7 @@ typedef struct pipe {
     int tw, th;
     /* WebP */
     WebPAnimEncoder *enc;
-    int ww, wh;
+    int ww, wh, wf;        /* WebP size; wf: integer box-filter factor, 0 = rescale */
     /* statistics (under mu) */
     double png_s, webp_s;
     size_t png_bytes;
@@ -541,22 +599,80 @@ static void pipe_fail(pipe_t *p, const sl_err *e)
     pthread_mutex_unlock(&p->mu);
 }
 
+/* Box-filters a BGRA image of w x h by the integer factor f into dst
+** (w/f x h/f, dst_stride bytes per row), rounding to nearest. f = 2 (the WebP
+** copy of every frame) has its own loop that the compiler vectorises. */
+static void box_down(const unsigned char *src, int w, int h, int f, unsigned char *dst,
+                     size_t dst_stride)
+{
+    int ow = w / f, oh = h / f;
+    if (f == 2) {
+        for (int y = 0; y < oh; y++) {
+            const unsigned char *a = src + (size_t)(2 * y) * w * 4, *b = a + (size_t)w * 4;
+            unsigned char *o = dst + (size_t)y * dst_stride;
+            for (int x = 0; x < ow; x++)
+                for (int c = 0; c < 4; c++) {
+                    int k = 8 * x + c;
+                    o[4 * x + c] = (unsigned char)((a[k] + a[k + 4] + b[k] + b[k + 4] + 2) >> 2);
+                }
+        }
+        return;
+    }
+    unsigned *acc = sl_malloc((size_t)ow * 4 * sizeof(unsigned));
+    for (int y = 0; y < oh; y++) {
+        memset(acc, 0, (size_t)ow * 4 * sizeof(unsigned));
+        for (int j = 0; j < f; j++) {
+            const unsigned char *q = src + (size_t)(y * f + j) * w * 4;
+            for (int x = 0; x < ow; x++)
+                for (int i = 0; i < f; i++)
+                    for (int c = 0; c < 4; c++) acc[4 * x + c] += q[4 * (x * f + i) + c];
+        }
+        unsigned char *o = dst + (size_t)y * dst_stride;
+        unsigned ff = (unsigned)(f * f);
+        for (int k = 0; k < 4 * ow; k++) o[k] = (unsigned char)((acc[k] + ff / 2) / ff);
+    }
+    free(acc);
+}
+
 static void thumb(pipe_t *p, const unsigned char *px, int tile)
 {
-    int f = p->w / p->tw; /* box filter factor */
+    int f = p->w / p->tw;
     int ox = (tile % SHEET_COLS) * p->tw, oy = (tile / SHEET_COLS) * p->th;
     size_t sst = (size_t)p->tw * SHEET_COLS * 4;
-    for (int y = 0; y < p->th; y++)
-        for (int x = 0; x < p->tw; x++) {
-            unsigned acc[4] = {0, 0, 0, 0};
-            for (int j = 0; j < f; j++) {
-                const unsigned char *q = px + ((size_t)(y * f + j) * p->w + (size_t)x * f) * 4;
-                for (int i = 0; i < f; i++)
-                    for (int c = 0; c < 4; c++) acc[c] += q[4 * i + c];
-            }
-            unsigned char *o = p->sheet + (size_t)(oy + y) * sst + (size_t)(ox + x) * 4;
-            for (int c = 0; c < 4; c++) o[c] = (unsigned char)((acc[c] + f * f / 2) / (f * f));
-        }
+    box_down(px, p->tw * f, p->th * f, f, p->sheet + (size_t)oy * sst + (size_t)ox * 4, sst);
+}
+
+/* Copies rows y0..y1 (exclusive), columns x0..x1 of the base layer into px. */
+static void restore(const pipe_t *p, unsigned char *px, int x0, int y0, int x1, int y1)
+{
+    if (x0 < 0) x0 = 0;
+    if (y0 < 0) y0 = 0;
+    if (x1 > p->w) x1 = p->w;
+    if (y1 > p->h) y1 = p->h;
+    for (int y = y0; y < y1 && x1 > x0; y++) {
+        size_t off = ((size_t)y * p->w + (size_t)x0) * 4;
+        memcpy(px + off, p->base + off, (size_t)(x1 - x0) * 4);
+    }
+}
+
+/* The frame of slot s: base layer, the GL crop pasted in, the overlay. A
+** slot's frame starts as a copy of the base (s->fresh == 0); afterwards only
+** what a frame overwrites is restored: the overlay panels and the crop. */
+static void compose(pipe_t *p, slot *s, const fonts *f)
+{
+    if (!s->fresh || p->redraw_static) {
+        memcpy(s->px, p->base, (size_t)p->w * p->h * 4);
+        s->fresh = 1;
+    } else {
+        int e = (int)ceil(ovl_extent(p->h));
+        restore(p, s->px, 0, 0, e, p->h);
+    }
+    const int *b = p->box;
+    for (int y = 0; y < b[3]; y++)
+        memcpy(s->px + ((size_t)(b[1] + y) * p->w + (size_t)b[0]) * 4,
+               s->crop + (size_t)y * b[2] * 4, (size_t)b[2] * 4);
+    draw_overlay(s->px, p->w, p->h, p->frame_t[s->frame], p->od, f,
+                 OVL_DYNAMIC | (p->redraw_static ? OVL_STATIC : 0));
 }
 
 static void *png_worker(void *arg)
@@ -583,7 +699,7 @@ static void *png_worker(void *arg)
         if (pick < 0) break;
         slot *s = &p->slots[pick];
         double t0 = sl_wall_time();
-        draw_overlay(s->px, p->w, p->h, p->frame_t[s->frame], p->od, &f);
+        compose(p, s, &f);
         size_t bytes = 0;
         if (p->o->write_frames) {
             char name[64];
@@ -597,6 +713,7 @@ static void *png_worker(void *arg)
         }
         for (int k = 0; k < SHEET_COLS * SHEET_ROWS; k++)
             if (p->sheet_idx[k] == s->frame) thumb(p, s->px, k);
+        if (p->wf > 1) box_down(s->px, p->w, p->h, p->wf, s->small, (size_t)p->ww * 4);
         double dt = sl_wall_time() - t0;
         pthread_mutex_lock(&p->mu);
         p->png_s += dt;
@@ -618,7 +735,7 @@ static void *webp_worker(void *arg)
         WebPConfigLosslessPreset(&cfg, 1);
     } else {
         cfg.quality = (float)p->o->webp_quality;
-        cfg.method = 3;
+        cfg.method = 0; /* 2.5x faster than method 3, frames ~20 % larger */
     }
     for (;;) {
         pthread_mutex_lock(&p->mu);
@@ -638,10 +755,17 @@ static void *webp_worker(void *arg)
         WebPPicture pic;
         WebPPictureInit(&pic);
         pic.use_argb = 1;
-        pic.width = p->w;
-        pic.height = p->h;
-        int ok = WebPPictureImportBGRA(&pic, s->px, p->w * 4);
-        if (ok && (p->ww != p->w || p->wh != p->h)) ok = WebPPictureRescale(&pic, p->ww, p->wh);
+        int ok;
+        if (p->wf == 1 || p->wf > 1) {
+            pic.width = p->ww;
+            pic.height = p->wh;
+            ok = WebPPictureImportBGRA(&pic, p->wf > 1 ? s->small : s->px, p->ww * 4);
+        } else {
+            pic.width = p->w;
+            pic.height = p->h;
+            ok = WebPPictureImportBGRA(&pic, s->px, p->w * 4);
+            if (ok) ok = WebPPictureRescale(&pic, p->ww, p->wh);
+        }
         int ts = (int)lround(s->frame * 1000.0 / p->o->fps);
         if (ok) ok = WebPAnimEncoderAdd(p->enc, &pic, ts, &cfg);
         WebPPictureFree(&pic);
@@ -662,11 +786,14 @@ static void *webp_worker(void *arg)
     return NULL;
 }
 
-/* Everything needed to render frames on the GL thread. */
+/* Everything needed to render frames on the GL thread. The GL context covers
+** only `box`, the part of the frame the gear set can reach (about a third of a
+** 1280x720 frame): clearing, multisample resolve and read-back scale with it. */
 typedef struct renderer {
     glr_ctx *gl;
     scene *sc;
-    scene_camera cam;
+    scene_camera cam, crop_cam;
+    int box[4];
     gear_layout L;
     cumul cu;
 } renderer;
@@ -680,11 +807,17 @@ static int renderer_open(renderer *r, const anim_gears *g, const anim_track *tr,
                         .x_s = g->x_s, .x_p1 = g->x_p1, .x_p2 = g->x_p2, .x_r = g->x_r,
                         .thin = 0.04};
     if (gear_layout_compute(&gs, &r->L, e) != GEAR_OK) return ANIM_ERR_ARG;
-    r->gl = glr_create(GLR_BACKEND_AUTO, w, h, 4, e);
-    if (!r->gl) return ANIM_ERR_GL;
-    r->sc = scene_create(&r->L, g->face_m, 6, e);
-    if (!r->sc) { glr_free(&r->gl); return ANIM_ERR_GL; }
     scene_default_camera(&r->L, g->face_m, w, h, &r->cam);
+    if (scene_bounds(&r->L, g->face_m, &r->cam, w, h, r->box) != 0) {
+        r->box[0] = r->box[1] = 0;
+        r->box[2] = w;
+        r->box[3] = h;
+    }
+    scene_camera_crop(&r->cam, w, h, r->box, &r->crop_cam);
+    r->gl = glr_create(GLR_BACKEND_AUTO, r->box[2], r->box[3], 4, e);
+    if (!r->gl) return ANIM_ERR_GL;
+    r->sc = scene_create(&r->L, g->face_m, ANIM_FLANK_RES, e);
+    if (!r->sc) { glr_free(&r->gl); return ANIM_ERR_GL; }
     cumul_build(&r->cu, tr);
     return ANIM_OK;
 }
@@ -696,9 +829,10 @@ static void renderer_close(renderer *r)
     cumul_free(&r->cu);
 }
 
-static int render_frame(renderer *r, const anim_gears *g, const anim_track *tr, double start,
-                        double t, double spin, int rigid, unsigned char *px, int w, int h,
-                        sl_err *e)
+/* Poses the set for simulated time t and renders the crop into crop_px
+** (box[2] x box[3] BGRA, top-down). */
+static int render_frame(renderer *r, const anim_track *tr, double start, double t, double spin,
+                        int rigid, unsigned char *crop_px, sl_err *e)
 {
     const double *v[5] = {tr->sun, tr->carrier, tr->ring, tr->planet1, tr->planet2};
     double a[5];
@@ -714,11 +848,29 @@ static int render_frame(renderer *r, const anim_gears *g, const anim_track *tr, 
     } else {
         ga.sun = a[0]; ga.carrier = a[1]; ga.ring = a[2]; ga.p1_rel = a[3]; ga.p2_rel = a[4];
     }
-    (void)g;
     glr_begin(r->gl);
-    if (scene_draw(r->sc, &r->cam, &ga, w, h, e) != SCENE_OK) return ANIM_ERR_GL;
-    if (glr_read(r->gl, GLR_BGRA, px, (size_t)w * 4, e) != GLR_OK) return ANIM_ERR_GL;
+    if (scene_draw(r->sc, &r->crop_cam, &ga, r->box[2], r->box[3], e) != SCENE_OK)
+        return ANIM_ERR_GL;
+    if (glr_read(r->gl, GLR_BGRA, crop_px, (size_t)r->box[2] * 4, e) != GLR_OK)
+        return ANIM_ERR_GL;
     return ANIM_OK;
+}
+
+/* Background (the GL clear colour, byte-exact) and the static overlay layer. */
+static unsigned char *make_base(int w, int h, const ovl_data *od)
+{
+    unsigned char *b = sl_malloc((size_t)w * h * 4);
+    for (size_t i = 0; i < (size_t)w * h; i++) {
+        b[4 * i] = SCENE_BG_B;
+        b[4 * i + 1] = SCENE_BG_G;
+        b[4 * i + 2] = SCENE_BG_R;
+        b[4 * i + 3] = 255;
+    }
+    fonts f;
+    fonts_open(&f);
+    draw_overlay(b, w, h, od->start, od, &f, OVL_STATIC);
+    fonts_close(&f);
+    return b;
 }
 
 /* Validates and resolves the automatic choices. */
@@ -827,10 +979,13 @@ int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, a
     renderer r;
     rc = renderer_open(&r, g, tr, w, h, e);
     if (rc != ANIM_OK) { free(p.frames_dir); return rc; }
+    memcpy(p.box, r.box, sizeof p.box);
 
     ovl_data *od = sl_malloc(sizeof *od);
     ovl_build(od, tr, start, end, ts, spin, o->fps);
     p.od = od;
+    p.base = make_base(w, h, od);
+    p.redraw_static = p.box[0] < ovl_extent(h);
     p.frame_t = sl_malloc((size_t)N * sizeof(double));
     for (int k = 0; k < N; k++) p.frame_t[k] = start + k * ts / o->fps;
     for (int k = 0; k < SHEET_COLS * SHEET_ROWS; k++)
@@ -840,15 +995,20 @@ int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, a
     p.sheet = sl_calloc((size_t)p.tw * SHEET_COLS * p.th * SHEET_ROWS, 4);
     p.ww = o->webp_width > 0 && o->webp_width < w ? o->webp_width : w;
     p.wh = (int)lround((double)h * p.ww / w);
+    p.wf = w % p.ww == 0 && p.wh * (w / p.ww) == h ? w / p.ww : 0;
     WebPAnimEncoderOptions eo;
     WebPAnimEncoderOptionsInit(&eo);
     eo.anim_params.loop_count = 0;
-    eo.anim_params.bgcolor = 0xff1c1f26;
+    eo.anim_params.bgcolor = 0xff000000u | (SCENE_BG_R << 16) | (SCENE_BG_G << 8) | SCENE_BG_B;
     p.enc = WebPAnimEncoderNew(p.ww, p.wh, &eo);
     int nthreads = o->threads > 0 ? o->threads : 1;
     p.nslots = nthreads + 3;
     p.slots = sl_calloc((size_t)p.nslots, sizeof(slot));
-    for (int i = 0; i < p.nslots; i++) p.slots[i].px = sl_malloc((size_t)w * h * 4);
+    for (int i = 0; i < p.nslots; i++) {
+        p.slots[i].crop = sl_malloc((size_t)p.box[2] * p.box[3] * 4);
+        p.slots[i].px = sl_malloc((size_t)w * h * 4);
+        if (p.wf > 1) p.slots[i].small = sl_malloc((size_t)p.ww * p.wh * 4);
+    }
     pthread_mutex_init(&p.mu, NULL);
     pthread_cond_init(&p.cv, NULL);
     pthread_t *tids = sl_calloc((size_t)nthreads + 1, sizeof(pthread_t));
@@ -880,8 +1040,8 @@ int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, a
         if (pick < 0) break;
         double t0 = sl_wall_time();
         sl_err le = {0};
-        if (render_frame(&r, g, tr, start, p.frame_t[k], spin, o->rigid_pose, p.slots[pick].px, w,
-                         h, &le) != ANIM_OK) {
+        if (render_frame(&r, tr, start, p.frame_t[k], spin, o->rigid_pose, p.slots[pick].crop,
+                         &le) != ANIM_OK) {
             pipe_fail(&p, &le);
             break;
         }
@@ -951,10 +1111,15 @@ int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, a
         st->fps = N / st->wall_s;
     }
     if (p.enc) WebPAnimEncoderDelete(p.enc);
-    for (int i = 0; i < p.nslots; i++) free(p.slots[i].px);
+    for (int i = 0; i < p.nslots; i++) {
+        free(p.slots[i].crop);
+        free(p.slots[i].px);
+        free(p.slots[i].small);
+    }
     free(p.slots);
     free(tids);
     free(p.sheet);
+    free(p.base);
     free(p.frame_t);
     free(p.frames_dir);
     free(od);
@@ -976,26 +1141,43 @@ int anim_bench(const anim_gears *g, const anim_track *tr, const anim_opts *o, an
     renderer r;
     rc = renderer_open(&r, g, tr, w, h, e);
     if (rc != ANIM_OK) return rc;
+    /* the same frames, composed exactly as the pipeline does, then timed
+    ** through libpng alone on this one thread */
+    pipe_t p;
+    memset(&p, 0, sizeof p);
+    p.w = w;
+    p.h = h;
+    memcpy(p.box, r.box, sizeof p.box);
     ovl_data *od = sl_malloc(sizeof *od);
     ovl_build(od, tr, start, end, ts, spin, o->fps);
+    p.od = od;
+    p.base = make_base(w, h, od);
+    p.redraw_static = p.box[0] < ovl_extent(h);
+    p.frame_t = sl_malloc((size_t)N * sizeof(double));
+    for (int k = 0; k < N; k++) p.frame_t[k] = start + k * ts / o->fps;
     fonts f;
     fonts_open(&f);
-    unsigned char *px = sl_malloc((size_t)w * h * 4);
+    slot sl = {0};
+    sl.crop = sl_malloc((size_t)r.box[2] * r.box[3] * 4);
+    sl.px = sl_malloc((size_t)w * h * 4);
     char *path = sl_path_join(o->outdir, "bench_png_only.png");
     double png_s = 0;
     for (int k = 0; k < N && rc == ANIM_OK; k++) {
-        double t = start + k * ts / o->fps;
-        rc = render_frame(&r, g, tr, start, t, spin, o->rigid_pose, px, w, h, e);
+        rc = render_frame(&r, tr, start, p.frame_t[k], spin, o->rigid_pose, sl.crop, e);
         if (rc != ANIM_OK) break;
-        draw_overlay(px, w, h, t, od, &f);
+        sl.frame = k;
+        compose(&p, &sl, &f);
         double t0 = sl_wall_time();
-        rc = write_png_bgra(path, px, w, h, (size_t)w * 4, o->png_level, NULL, e);
+        rc = write_png_bgra(path, sl.px, w, h, (size_t)w * 4, o->png_level, NULL, e);
         png_s += sl_wall_time() - t0;
     }
     unlink(path);
     free(path);
-    free(px);
+    free(sl.crop);
+    free(sl.px);
     fonts_close(&f);
+    free(p.base);
+    free(p.frame_t);
     free(od);
     renderer_close(&r);
     if (png_only_s) *png_only_s = png_s;

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "anim_run.h"
 #include "compare.h"
 #include "figures.h"
 #include "modal.h"
@@ -153,7 +154,42 @@ int cli_report(cli_args *a)
         nfigs = fr.nfigs;
         fig_result_free(&fr);
     }
+    /* animation of the baseline (or first ok) case */
+    char anim_note[1400] = "The animation was not rendered (--no-animation).";
+    int have_anim = 0;
+    if (!a->no_anim) {
+        anim_run_opts ao = {0};
+        ao.quiet = a->quiet;
+        anim_stats ast;
+        memset(&ast, 0, sizeof ast);
+        sl_err ae = {0};
+        if (anim_from_run(out, NULL, &ao, &ast, &ae) == 0) {
+            have_anim = 1;
+            snprintf(anim_note, sizeof anim_note,
+                     "%d frames of the %s case (frames in animation/frames/). Time is slowed "
+                     "%.3g times (%.4g simulated seconds per video second) and every rotation "
+                     "is scaled by %.3g so it can be followed; both scales are printed on each "
+                     "frame. Low gear: the carrier stands still while the planets spin against "
+                     "the sun and ring; during the shift the carrier starts to turn; after "
+                     "lock-up the whole set turns as one block.",
+                     ast.frames, "baseline (or first successful)", ast.time_scale > 0 ? 1 / ast.time_scale : 0,
+                     ast.time_scale, ast.spin_scale);
+        } else if (ae.code == SL_EXIT_INPUT) {
+            fprintf(stderr, "shiftlab: %s\n", ae.msg);
+            code = SL_EXIT_INPUT;
+            goto done;
+        } else {
+            snprintf(anim_note, sizeof anim_note, "The animation could not be rendered: %s",
+                     ae.msg);
+            if (!a->quiet) fprintf(stderr, "shiftlab: warning: %s\n", anim_note);
+        }
+    }
     report_in in = {0};
+    if (have_anim) {
+        in.anim_webp = "animation/gearset.webp";
+        in.anim_sheet = "animation/contact_sheet.png";
+    }
+    in.anim_note = anim_note;
     in.figs = figs;
     in.nfigs = nfigs;
     in.s = s;
@@ -162,7 +198,6 @@ int cli_report(cli_args *a)
     in.cmdline = a->cmdline;
     in.templates = tdir;
     in.single_file = a->single_file;
-    in.anim_note = "The animation was not rendered.";
     /* modal analysis of the baseline (or first) gearbox case per gear state */
     sl_buf mhtml = {0};
     char *nlp = netrun_netlist_path(s);
@@ -277,8 +312,23 @@ int cli_plot(cli_args *a)
 
 int cli_animate(cli_args *a)
 {
-    fprintf(stderr, "shiftlab: animate: not built yet\n");
-    return SL_EXIT_INPUT;
+    if (a->npos != 1) {
+        fprintf(stderr, "shiftlab: animate expects one run directory\n");
+        return SL_EXIT_INPUT;
+    }
+    anim_run_opts ao = {0};
+    ao.quiet = a->quiet;
+    anim_stats st;
+    memset(&st, 0, sizeof st);
+    sl_err e = {0};
+    if (anim_from_run(a->pos[0], a->case_id, &ao, &st, &e) != 0) {
+        fprintf(stderr, "shiftlab: %s\n", e.msg);
+        return e.code ? e.code : SL_EXIT_INPUT;
+    }
+    if (!a->quiet)
+        fprintf(stderr, "shiftlab: %d frames at %.1f frames/s into %s/animation\n", st.frames,
+                st.fps, a->pos[0]);
+    return SL_EXIT_OK;
 }
 
 int cli_compare(cli_args *a)

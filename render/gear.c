@@ -220,7 +220,7 @@ static void add_arc(pts *p, double cx, double cy, double ax, double ay, double b
 ** the space centre at pi/z on the root circle. Internal (bump = ring space,
 ** centred at angle 0 in the space frame): top = root circle to the ring tooth
 ** centre at pi/z on the tip circle. */
-static int half_profile(const gear_spec *g, int res, pts *h, sl_err *e)
+static int half_profile(const gear_spec *g, int res, int arc_seg, pts *h, sl_err *e)
 {
     double ra = gear_tip_radius(g), rf = gear_root_radius(g), rb = gear_base_radius(g);
     double rho = coef(g->rho, 0.38) * g->m;
@@ -253,11 +253,11 @@ static int half_profile(const gear_spec *g, int res, pts *h, sl_err *e)
     flank_point(g, Rs, &flx, &fly, &nx, &ny);
     double Cl = hypot(cx, cy);
     double tx = cx / Cl * rf, ty = cy / Cl * rf; /* fillet tangent point on the root circle */
-    int nfil = res / 2 > 3 ? res / 2 : 3;
+    int nfil = arc_seg > 0 ? arc_seg : res / 2 > 3 ? res / 2 : 3;
 
     if (!internal) {
         double bt = bump_half_angle(g, ra);
-        int ntip = 3;
+        int ntip = arc_seg > 0 ? arc_seg : 3;
         for (int i = 0; i <= ntip; i++) add_polar(h, ra, bt * i / ntip);
         /* flank ra -> Rs, with the base circle as an exact break point */
         for (int i = 1; i <= res; i++) {
@@ -268,10 +268,10 @@ static int half_profile(const gear_spec *g, int res, pts *h, sl_err *e)
         }
         add_arc(h, cx, cy, flx, fly, tx, ty, nfil);
         double a0 = phic, a1 = half_gap;
-        int nr = (int)ceil((a1 - a0) / (M_PI / 90)) + 1;
+        int nr = arc_seg > 0 ? arc_seg : (int)ceil((a1 - a0) / (M_PI / 90)) + 1;
         for (int i = 1; i <= nr; i++) add_polar(h, rf, a0 + (a1 - a0) * i / nr);
     } else {
-        int nr = (int)ceil(phic / (M_PI / 180)) + 1;
+        int nr = arc_seg > 0 ? arc_seg : (int)ceil(phic / (M_PI / 180)) + 1;
         for (int i = 0; i <= nr; i++) add_polar(h, rf, phic * i / nr);
         add_arc(h, cx, cy, tx, ty, flx, fly, nfil);
         for (int i = 1; i <= res; i++) {
@@ -281,13 +281,18 @@ static int half_profile(const gear_spec *g, int res, pts *h, sl_err *e)
             add_polar(h, R, bump_half_angle(g, R));
         }
         double a0 = bump_half_angle(g, ra), a1 = half_gap;
-        int nt = 3;
+        int nt = arc_seg > 0 ? arc_seg : 3;
         for (int i = 1; i <= nt; i++) add_polar(h, ra, a0 + (a1 - a0) * i / nt);
     }
     return GEAR_OK;
 }
 
 int gear_outline(const gear_spec *g, int res, gear_poly *out, sl_err *e)
+{
+    return gear_outline_lod(g, res, 0, out, e);
+}
+
+int gear_outline_lod(const gear_spec *g, int res, int arc_seg, gear_poly *out, sl_err *e)
 {
     out->n = 0;
     out->xy = NULL;
@@ -296,7 +301,7 @@ int gear_outline(const gear_spec *g, int res, gear_poly *out, sl_err *e)
                          "alpha in (0.1, 0.7) rad, thin >= 0)"), GEAR_ERR_ARG;
     if (res < 2) res = 2;
     pts h = {0};
-    int rc = half_profile(g, res, &h, e);
+    int rc = half_profile(g, res, arc_seg, &h, e);
     if (rc != GEAR_OK) { free(h.xy); return rc; }
     /* one bump = mirrored reversed half + half; the last point (gap centre) is
     ** dropped, as it is the next bump's first point */

@@ -84,6 +84,13 @@ double gear_thickness_at(const gear_spec *g, double r);
 ** flank (>= 2; about 10 looks smooth at 720p). Returns GEAR_OK, or
 ** GEAR_ERR_ARG / GEAR_ERR_GEOMETRY with e filled (e.g. pointed teeth). */
 int gear_outline(const gear_spec *g, int res, gear_poly *out, sl_err *e);
+/* The same outline with a coarser sampling for rendering: `arc_seg` (>= 1)
+** segments for each half tip land, each root fillet and each half root arc
+** (gear_outline uses 3 or more, and 1-2 degree steps on the root arcs); 0 gives
+** gear_outline's sampling. At 720p a tooth spans about 15 pixels, and res = 3,
+** arc_seg = 1 (13-15 points per tooth instead of 28-30) is indistinguishable
+** while halving the triangles. */
+int gear_outline_lod(const gear_spec *g, int res, int arc_seg, gear_poly *out, sl_err *e);
 void gear_poly_free(gear_poly *p);
 
 /* Working centre distance of a mesh (external pair, or internal: gear 2 is the

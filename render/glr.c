@@ -8,6 +8,13 @@
 ** multisampling, so we render into our own 4x FBO and resolve into a
 ** single-sample FBO; OSMesa copies its own colour buffer into the user buffer on
 ** glFinish, so that buffer is kept tiny (we never draw into FBO 0).
+**
+** Resolve and read-back: the colour samples live in a multisample TEXTURE, and
+** glr_read resolves them with its own small shader pass (average of the
+** samples, rows flipped to top-down, channels swizzled to the requested byte
+** order) into a single-sample renderbuffer that glReadPixels copies as RGBA --
+** a plain copy. On llvmpipe this costs a third of glBlitFramebuffer's resolve
+** (which goes through the generic blitter), and no CPU flip or swizzle remains.
 */
 #include "glr.h"
 
@@ -23,9 +30,10 @@ struct glr_ctx {
     int w, h, samples;
     OSMesaContext osm;
     unsigned char *osm_buf;
-    GLuint fbo_ms, rb_color_ms, rb_depth_ms; /* multisample draw target */
-    GLuint fbo_rs, rb_color_rs;              /* resolved single-sample target */
-    unsigned char *row;                      /* one row for the vertical flip */
+    GLuint fbo_ms, tex_ms, rb_depth_ms; /* (multisample) draw target */
+    GLuint fbo_rs, rb_color_rs;         /* resolved single-sample target */
+    GLuint prog_resolve, vao_empty;     /* resolve pass */
+    GLint u_swizzle;
 };
 
 static void set_env_defaults(void)
@@ -72,25 +80,56 @@ static void osmesa_destroy(glr_ctx *c)
 
 /* }==================================================================== */
 
+/* Resolve pass: one triangle covering the viewport; each pixel averages its
+** samples (texelFetch, fixed order, so the result is deterministic), reads
+** the source row upside down and writes .rgba or .bgra. */
+static const char *RESOLVE_VS =
+    "#version 330 core\n"
+    "void main(){ vec2 p = vec2(float((gl_VertexID & 1) * 4 - 1), float((gl_VertexID & 2) * 2 - 1));\n"
+    "  gl_Position = vec4(p, 0.0, 1.0); }\n";
+
+static const char *RESOLVE_FS_MS = /* after "#version" and "#define NSAMPLES n" */
+    "uniform sampler2DMS uTex; uniform int uSwizzle; out vec4 frag;\n"
+    "void main(){ ivec2 sz = textureSize(uTex);\n"
+    "  ivec2 q = ivec2(int(gl_FragCoord.x), sz.y - 1 - int(gl_FragCoord.y));\n"
+    "  vec4 c = vec4(0.0);\n"
+    "  for (int i = 0; i < NSAMPLES; i++) c += texelFetch(uTex, q, i);\n"
+    "  c *= 1.0 / float(NSAMPLES);\n"
+    "  frag = uSwizzle != 0 ? c.bgra : c; }\n";
+
+static const char *RESOLVE_FS_1 =
+    "#version 330 core\n"
+    "uniform sampler2D uTex; uniform int uSwizzle; out vec4 frag;\n"
+    "void main(){ ivec2 sz = textureSize(uTex, 0);\n"
+    "  ivec2 q = ivec2(int(gl_FragCoord.x), sz.y - 1 - int(gl_FragCoord.y));\n"
+    "  vec4 c = texelFetch(uTex, q, 0);\n"
+    "  frag = uSwizzle != 0 ? c.bgra : c; }\n";
+
 static int make_fbos(glr_ctx *c, sl_err *e)
 {
     GLint maxs = 1;
     glGetIntegerv(GL_MAX_SAMPLES, &maxs);
     if (c->samples > maxs) c->samples = maxs;
     if (c->samples < 1) c->samples = 1;
+    int ms = c->samples > 1;
+    GLenum tgt = ms ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D;
 
     glGenFramebuffers(1, &c->fbo_ms);
-    glGenRenderbuffers(1, &c->rb_color_ms);
+    glGenTextures(1, &c->tex_ms);
     glGenRenderbuffers(1, &c->rb_depth_ms);
     glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_ms);
-    glBindRenderbuffer(GL_RENDERBUFFER, c->rb_color_ms);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, c->samples > 1 ? c->samples : 0, GL_RGBA8,
-                                     c->w, c->h);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
-                              c->rb_color_ms);
+    glBindTexture(tgt, c->tex_ms);
+    if (ms) {
+        glTexImage2DMultisample(tgt, c->samples, GL_RGBA8, c->w, c->h, GL_TRUE);
+    } else {
+        glTexImage2D(tgt, 0, GL_RGBA8, c->w, c->h, 0, GL_RGBA, GL_UNSIGNED_BYTE, NULL);
+        glTexParameteri(tgt, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTexParameteri(tgt, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    }
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, tgt, c->tex_ms, 0);
     glBindRenderbuffer(GL_RENDERBUFFER, c->rb_depth_ms);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, c->samples > 1 ? c->samples : 0,
-                                     GL_DEPTH_COMPONENT24, c->w, c->h);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, ms ? c->samples : 0, GL_DEPTH_COMPONENT24,
+                                     c->w, c->h);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
                               c->rb_depth_ms);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
@@ -105,6 +144,21 @@ static int make_fbos(glr_ctx *c, sl_err *e)
                               c->rb_color_rs);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         return sl_seterr(e, SL_EXIT_INPUT, "glr: resolve framebuffer incomplete");
+
+    char fs[1024];
+    if (ms)
+        snprintf(fs, sizeof fs, "#version 330 core\n#define NSAMPLES %d\n%s", c->samples,
+                 RESOLVE_FS_MS);
+    else
+        snprintf(fs, sizeof fs, "%s", RESOLVE_FS_1);
+    c->prog_resolve = glr_program(RESOLVE_VS, fs, e);
+    if (!c->prog_resolve) return -1;
+    c->u_swizzle = glGetUniformLocation(c->prog_resolve, "uSwizzle");
+    glUseProgram(c->prog_resolve);
+    glUniform1i(glGetUniformLocation(c->prog_resolve, "uTex"), 0);
+    glUseProgram(0);
+    glGenVertexArrays(1, &c->vao_empty);
+
     glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_ms);
     GLenum err = glGetError();
     if (err != GL_NO_ERROR)
@@ -129,7 +183,6 @@ glr_ctx *glr_create(glr_backend backend, int w, int h, int samples, sl_err *e)
     c->w = w;
     c->h = h;
     c->samples = samples;
-    c->row = sl_malloc((size_t)w * 4);
     if (osmesa_create(c, e) != 0 || make_fbos(c, e) != 0) {
         glr_free(&c);
         return NULL;
@@ -144,11 +197,13 @@ void glr_free(glr_ctx **pc)
     if (c->osm) {
         if (c->fbo_ms) glDeleteFramebuffers(1, &c->fbo_ms);
         if (c->fbo_rs) glDeleteFramebuffers(1, &c->fbo_rs);
-        GLuint rbs[3] = {c->rb_color_ms, c->rb_depth_ms, c->rb_color_rs};
-        glDeleteRenderbuffers(3, rbs);
+        if (c->tex_ms) glDeleteTextures(1, &c->tex_ms);
+        GLuint rbs[2] = {c->rb_depth_ms, c->rb_color_rs};
+        glDeleteRenderbuffers(2, rbs);
+        if (c->prog_resolve) glDeleteProgram(c->prog_resolve);
+        if (c->vao_empty) glDeleteVertexArrays(1, &c->vao_empty);
     }
     osmesa_destroy(c);
-    free(c->row);
     free(c);
     *pc = NULL;
 }
@@ -172,28 +227,32 @@ int glr_begin(glr_ctx *c)
 
 int glr_read(glr_ctx *c, glr_format fmt, unsigned char *dst, size_t stride, sl_err *e)
 {
-    if (stride < (size_t)c->w * 4) return sl_seterr(e, SL_EXIT_INPUT, "glr: stride too small"),
-                                          GLR_ERR_ARG;
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->fbo_ms);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, c->fbo_rs);
-    glBlitFramebuffer(0, 0, c->w, c->h, 0, 0, c->w, c->h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, c->fbo_rs);
+    if (stride < (size_t)c->w * 4 || stride % 4)
+        return sl_seterr(e, SL_EXIT_INPUT, "glr: stride too small or not a multiple of 4"),
+               GLR_ERR_ARG;
+    /* resolve + flip + swizzle in one pass into the single-sample target */
+    glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_rs);
+    glViewport(0, 0, c->w, c->h);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    glDepthMask(GL_FALSE);
+    glUseProgram(c->prog_resolve);
+    glUniform1i(c->u_swizzle, fmt == GLR_BGRA);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(c->samples > 1 ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D, c->tex_ms);
+    glBindVertexArray(c->vao_empty);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindVertexArray(0);
+    glDepthMask(GL_TRUE);
     glPixelStorei(GL_PACK_ALIGNMENT, 4);
     glPixelStorei(GL_PACK_ROW_LENGTH, (GLint)(stride / 4));
-    glReadPixels(0, 0, c->w, c->h, fmt == GLR_BGRA ? GL_BGRA : GL_RGBA, GL_UNSIGNED_BYTE, dst);
+    glReadPixels(0, 0, c->w, c->h, GL_RGBA, GL_UNSIGNED_BYTE, dst);
     glPixelStorei(GL_PACK_ROW_LENGTH, 0);
     glBindFramebuffer(GL_FRAMEBUFFER, c->fbo_ms);
     GLenum err = glGetError();
     if (err != GL_NO_ERROR)
         return sl_seterr(e, SL_EXIT_INPUT, "glr: GL error 0x%x in read-back", err), GLR_ERR_GL;
-    /* GL rows are bottom-up: flip in place */
-    size_t rb = (size_t)c->w * 4;
-    for (int y = 0; y < c->h / 2; y++) {
-        unsigned char *a = dst + (size_t)y * stride, *b = dst + (size_t)(c->h - 1 - y) * stride;
-        memcpy(c->row, a, rb);
-        memcpy(a, b, rb);
-        memcpy(b, c->row, rb);
-    }
     return GLR_OK;
 }
 

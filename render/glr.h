@@ -5,8 +5,9 @@
 ** EGL-surfaceless backend can be added behind the same calls (OSMesa is gone
 ** from Mesa 25.1). Drawing always goes into an off-screen framebuffer object
 ** with `samples` multisampling (4 on llvmpipe, 1 = none); glr_read() resolves
-** it with glBlitFramebuffer and returns TOP-DOWN rows, so callers never see
-** which backend or which row order the driver uses.
+** it (a shader pass averaging the samples, which also flips the rows and orders
+** the channels) and returns TOP-DOWN rows, so callers never see which backend
+** or which row order the driver uses.
 **
 ** Determinism: before creating the first context glr sets GALLIUM_DRIVER=llvmpipe
 ** and LP_NUM_THREADS (number of online CPUs, at most 8) unless the user already
@@ -54,7 +55,9 @@ const char *glr_renderer(const glr_ctx *c);
 int glr_begin(glr_ctx *c);
 
 /* Resolves the multisample framebuffer and copies the frame into dst, rows
-** top-down, `stride` bytes apart (>= 4*w). Waits for rendering to finish.
+** top-down, `stride` bytes apart (>= 4*w, a multiple of 4). Waits for
+** rendering to finish. Changes the bound program, VAO and depth/blend/cull
+** state (scene_draw sets all it needs).
 ** Returns GLR_OK or GLR_ERR_GL with e filled. */
 int glr_read(glr_ctx *c, glr_format fmt, unsigned char *dst, size_t stride, sl_err *e);
 

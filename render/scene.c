@@ -1,14 +1,21 @@
 /*
 ** scene.c -- meshes, camera and Blinn-Phong drawing of the gear set.
 **
-** Meshes are flat triangle lists (position + normal, float) built on the CPU
-** from gear.c outlines: side walls with smooth normals along the curved flanks
-** and hard edges at the tip and root corners, and annular caps triangulated
-** between the outline and a concentric circle (every outline is star-shaped
-** with a monotone polar angle, so matching each outline vertex with the circle
-** point at the same angle gives valid quads). Lighting is two-sided (the
-** normal is flipped towards the viewer in the fragment shader), so winding
-** order does not matter.
+** Meshes are indexed triangle lists (position + normal, float) built on the
+** CPU from gear.c outlines (coarse sampling, gear_outline_lod) and uploaded
+** once into static buffers; a frame only changes uniforms. Side walls have
+** smooth normals along the curved flanks and hard edges at the tip and root
+** corners; faces are bands zipped by polar angle between the outline and a
+** circle just inside the root (every outline is star-shaped with a monotone
+** polar angle), then a coarse band to the bore or rim. Surfaces that the fixed
+** camera can never see (the -z faces, bore walls, the shaft and pins inside
+** the gears, the back plate under the sun) are not built.
+**
+** Cost model (llvmpipe, 4x multisampling, measured): the rasteriser pays per
+** sample for every 4x4 block a triangle edge crosses, and the fragment stage
+** runs per sample; so long thin triangles and per-pixel lighting were the two
+** big costs. Lighting is Blinn-Phong evaluated per vertex, two-sided (the
+** normal is flipped towards the viewer), so winding order does not matter.
 */
 #include "scene.h"
 
@@ -26,52 +33,66 @@
 ** CPU meshes
 ** ===================================================================== */
 
+/* Segments of the plain circles: bores and shaft, the ring's rim, the carrier
+** plates. Silhouette error at 720p stays below 0.2 px; llvmpipe's 4x rasterizer
+** pays per 4x4 block that each triangle edge crosses, so fewer long thin
+** triangles matter more than the triangle count. */
+#define NBORE 48
+#define NRIM 144
+#define NPLATE 120
+
+/* Indexed triangle mesh: vertices of 6 floats (position, normal) shared
+** between the triangles of smooth surfaces, 32-bit indices. */
 typedef struct mesh {
-    size_t n, cap; /* vertices; 6 floats each */
+    size_t nv, capv, ni, capi;
     float *v;
+    unsigned *idx;
 } mesh;
 
-static void mesh_vert(mesh *m, double x, double y, double z, double nx, double ny, double nz)
+static unsigned mesh_vert(mesh *m, double x, double y, double z, double nx, double ny,
+                          double nz)
 {
-    if (m->n == m->cap) {
-        m->cap = m->cap ? 2 * m->cap : 1024;
-        m->v = sl_reallocarray(m->v, m->cap, 6 * sizeof(float));
+    if (m->nv == m->capv) {
+        m->capv = m->capv ? 2 * m->capv : 1024;
+        m->v = sl_reallocarray(m->v, m->capv, 6 * sizeof(float));
     }
-    float *p = m->v + 6 * m->n++;
+    float *p = m->v + 6 * m->nv;
     p[0] = (float)x; p[1] = (float)y; p[2] = (float)z;
     p[3] = (float)nx; p[4] = (float)ny; p[5] = (float)nz;
+    return (unsigned)m->nv++;
 }
 
-/* One triangle with per-vertex normals; the vertex order is fixed so that the
-** triangle is counter-clockwise seen from the side its normals point to (so
-** back-face culling works without tracking winding by hand). */
-static void tri(mesh *m, const double a[6], const double b[6], const double c[6])
+/* One triangle of existing vertices; the order is fixed so that the triangle
+** is counter-clockwise seen from the side its normals point to (so back-face
+** culling works without tracking winding by hand). Degenerate ones are dropped. */
+static void tri(mesh *m, unsigned a, unsigned b, unsigned c)
 {
-    double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
-    double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+    const float *A = m->v + 6 * (size_t)a, *B = m->v + 6 * (size_t)b, *C = m->v + 6 * (size_t)c;
+    double ux = B[0] - A[0], uy = B[1] - A[1], uz = B[2] - A[2];
+    double vx = C[0] - A[0], vy = C[1] - A[1], vz = C[2] - A[2];
     double gx = uy * vz - uz * vy, gy = uz * vx - ux * vz, gz = ux * vy - uy * vx;
-    double nx = a[3] + b[3] + c[3], ny = a[4] + b[4] + c[4], nz = a[5] + b[5] + c[5];
-    if (gx * gx + gy * gy + gz * gz == 0) return; /* degenerate */
-    if (gx * nx + gy * ny + gz * nz < 0) { const double *t = b; b = c; c = t; }
-    mesh_vert(m, a[0], a[1], a[2], a[3], a[4], a[5]);
-    mesh_vert(m, b[0], b[1], b[2], b[3], b[4], b[5]);
-    mesh_vert(m, c[0], c[1], c[2], c[3], c[4], c[5]);
-}
-
-/* Quad a-b-c-d as two triangles. */
-static void quad(mesh *m, const double a[6], const double b[6], const double c[6],
-                 const double d[6])
-{
-    tri(m, a, b, c);
-    tri(m, a, c, d);
+    double nx = A[3] + B[3] + C[3], ny = A[4] + B[4] + C[4], nz = A[5] + B[5] + C[5];
+    if (gx * gx + gy * gy + gz * gz == 0) return;
+    if (gx * nx + gy * ny + gz * nz < 0) { unsigned t = b; b = c; c = t; }
+    if (m->ni + 3 > m->capi) {
+        m->capi = m->capi ? 2 * m->capi : 3072;
+        m->idx = sl_reallocarray(m->idx, m->capi, sizeof(unsigned));
+    }
+    m->idx[m->ni++] = a;
+    m->idx[m->ni++] = b;
+    m->idx[m->ni++] = c;
 }
 
 /* Side wall of a closed outline from z0 to z1; `outward` is the sign that makes
 ** the right-hand normal of a counter-clockwise outline point away from the
-** material (+1 for an external boundary, -1 for a hole or the ring's teeth). */
+** material (+1 for an external boundary, -1 for a hole or the ring's teeth).
+** Neighbouring segments within 35 degrees share averaged normals (smooth
+** flanks); sharper corners (tip, root) get separate vertices (hard edges). */
 static void wall(mesh *m, const double *xy, size_t n, double z0, double z1, double outward)
 {
     double *nrm = sl_malloc(n * 2 * sizeof(double));
+    unsigned *sa = sl_malloc(n * 2 * sizeof(unsigned)); /* start of segment i: z0, z1 */
+    unsigned *eb = sl_malloc(n * 2 * sizeof(unsigned)); /* end of segment i-1 */
     for (size_t i = 0; i < n; i++) {
         size_t j = (i + 1) % n;
         double dx = xy[2 * j] - xy[2 * i], dy = xy[2 * j + 1] - xy[2 * i + 1];
@@ -82,39 +103,77 @@ static void wall(mesh *m, const double *xy, size_t n, double z0, double z1, doub
     }
     const double smooth = cos(35.0 * M_PI / 180.0);
     for (size_t i = 0; i < n; i++) {
-        size_t j = (i + 1) % n, ip = (i + n - 1) % n, jn = (j + 1) % n;
-        double nx = nrm[2 * i], ny = nrm[2 * i + 1];
-        double ax = nx, ay = ny, bx = nx, by = ny; /* normals at the two ends */
-        if (nrm[2 * ip] * nx + nrm[2 * ip + 1] * ny > smooth) {
-            ax = nx + nrm[2 * ip]; ay = ny + nrm[2 * ip + 1];
-            double l = hypot(ax, ay); ax /= l; ay /= l;
+        size_t ip = (i + n - 1) % n;
+        double x = xy[2 * i], y = xy[2 * i + 1];
+        double nx = nrm[2 * i], ny = nrm[2 * i + 1], px = nrm[2 * ip], py = nrm[2 * ip + 1];
+        if (px * nx + py * ny > smooth) {
+            double ax = nx + px, ay = ny + py, l = hypot(ax, ay);
+            ax /= l; ay /= l;
+            sa[2 * i] = eb[2 * i] = mesh_vert(m, x, y, z0, ax, ay, 0);
+            sa[2 * i + 1] = eb[2 * i + 1] = mesh_vert(m, x, y, z1, ax, ay, 0);
+        } else {
+            sa[2 * i] = mesh_vert(m, x, y, z0, nx, ny, 0);
+            sa[2 * i + 1] = mesh_vert(m, x, y, z1, nx, ny, 0);
+            eb[2 * i] = mesh_vert(m, x, y, z0, px, py, 0);
+            eb[2 * i + 1] = mesh_vert(m, x, y, z1, px, py, 0);
         }
-        if (nrm[2 * j] * nx + nrm[2 * j + 1] * ny > smooth) {
-            bx = nx + nrm[2 * j]; by = ny + nrm[2 * j + 1];
-            double l = hypot(bx, by); bx /= l; by /= l;
-        }
-        (void)jn;
-        double x0 = xy[2 * i], y0 = xy[2 * i + 1], x1 = xy[2 * j], y1 = xy[2 * j + 1];
-        double A[6] = {x0, y0, z0, ax, ay, 0}, B[6] = {x1, y1, z0, bx, by, 0};
-        double C[6] = {x1, y1, z1, bx, by, 0}, D[6] = {x0, y0, z1, ax, ay, 0};
-        quad(m, A, B, C, D);
     }
-    free(nrm);
-}
-
-/* Annular cap at height z between the outline and the circle of radius rc,
-** normal (0,0,nz). */
-static void cap(mesh *m, const double *xy, size_t n, double rc, double z, double nz)
-{
     for (size_t i = 0; i < n; i++) {
         size_t j = (i + 1) % n;
-        double x0 = xy[2 * i], y0 = xy[2 * i + 1], x1 = xy[2 * j], y1 = xy[2 * j + 1];
-        double t0 = atan2(y0, x0), t1 = atan2(y1, x1);
-        double c0x = rc * cos(t0), c0y = rc * sin(t0), c1x = rc * cos(t1), c1y = rc * sin(t1);
-        double A[6] = {x0, y0, z, 0, 0, nz}, B[6] = {x1, y1, z, 0, 0, nz};
-        double C[6] = {c1x, c1y, z, 0, 0, nz}, D[6] = {c0x, c0y, z, 0, 0, nz};
-        quad(m, A, B, C, D);
+        tri(m, sa[2 * i], eb[2 * j], eb[2 * j + 1]);
+        tri(m, sa[2 * i], eb[2 * j + 1], sa[2 * i + 1]);
     }
+    free(nrm);
+    free(sa);
+    free(eb);
+}
+
+/* Polar angle of (x, y) relative to a0, in [0, 2 pi). */
+static double rel_angle(double x, double y, double a0)
+{
+    double a = atan2(y, x) - a0;
+    while (a < 0) a += 2 * M_PI;
+    while (a >= 2 * M_PI) a -= 2 * M_PI;
+    return a;
+}
+
+/* Flat band at height z (normal (0,0,nz)) between two closed counter-clockwise
+** chains a (na points) and b (nb points), both star-shaped about the origin
+** with monotone polar angles and radially separated (one wholly inside the
+** other). The chains are zipped by polar angle: each step joins the current
+** pair and advances the chain whose next point comes first, so every triangle
+** spans only the band's width -- no long slivers from a tooth to the bore,
+** which cost llvmpipe far more than their area (every 4x4 block they touch). */
+static void band(mesh *m, const double *a, size_t na, const double *b, size_t nb, double z,
+                 double nz)
+{
+    unsigned *ia = sl_malloc(na * sizeof(unsigned)), *ib = sl_malloc(nb * sizeof(unsigned));
+    double *ta = sl_malloc(na * sizeof(double)), *tb = sl_malloc(nb * sizeof(double));
+    double a0 = atan2(a[1], a[0]);
+    size_t b0 = 0; /* the b point with the smallest angle relative to a[0] */
+    for (size_t i = 0; i < nb; i++) {
+        tb[i] = rel_angle(b[2 * i], b[2 * i + 1], a0);
+        if (tb[i] < tb[b0]) b0 = i;
+    }
+    for (size_t i = 0; i < na; i++) {
+        ta[i] = i == 0 ? 0 : rel_angle(a[2 * i], a[2 * i + 1], a0);
+        ia[i] = mesh_vert(m, a[2 * i], a[2 * i + 1], z, 0, 0, nz);
+    }
+    for (size_t i = 0; i < nb; i++) ib[i] = mesh_vert(m, b[2 * i], b[2 * i + 1], z, 0, 0, nz);
+    size_t i = 0, j = 0;
+    while (i < na || j < nb) {
+        size_t ci = i % na, cj = (b0 + j) % nb;
+        double nta = i + 1 < na ? ta[i + 1] : 2 * M_PI;
+        double ntb = j + 1 < nb ? tb[(b0 + j + 1) % nb] : 2 * M_PI + tb[b0];
+        if (j >= nb || (i < na && nta <= ntb)) {
+            tri(m, ia[ci], ib[cj], ia[(i + 1) % na]);
+            i++;
+        } else {
+            tri(m, ia[ci], ib[cj], ib[(b0 + j + 1) % nb]);
+            j++;
+        }
+    }
+    free(ia); free(ib); free(ta); free(tb);
 }
 
 static double *circle(double cx, double cy, double r, size_t n)
@@ -134,44 +193,58 @@ static void cylinder(mesh *m, double cx, double cy, double r, double z0, double 
 {
     double *xy = circle(cx, cy, r, n);
     wall(m, xy, n, z0, z1, 1);
+    unsigned c = mesh_vert(m, cx, cy, z1, 0, 0, 1), first = 0;
     for (size_t i = 0; i < n; i++) {
-        size_t j = (i + 1) % n;
-        double A[6] = {cx, cy, z1, 0, 0, 1}, B[6] = {xy[2 * i], xy[2 * i + 1], z1, 0, 0, 1};
-        double C[6] = {xy[2 * j], xy[2 * j + 1], z1, 0, 0, 1};
-        tri(m, A, B, C);
+        unsigned v = mesh_vert(m, xy[2 * i], xy[2 * i + 1], z1, 0, 0, 1);
+        if (i == 0) first = v;
+        else tri(m, c, v - 1, v);
     }
+    tri(m, c, first + (unsigned)n - 1, first);
     free(xy);
 }
 
-/* Annulus plate between radii r0 < r1 from z0 to z1. */
+/* Annulus plate between radii r0 < r1 from z0 to z1 (walls and the +z face). */
 static void annulus(mesh *m, double r0, double r1, double z0, double z1, size_t n)
 {
     double *in = circle(0, 0, r0, n), *out = circle(0, 0, r1, n);
     wall(m, out, n, z0, z1, 1);
     wall(m, in, n, z0, z1, -1);
-    cap(m, out, n, r0, z1, 1);
+    band(m, out, n, in, n, z1, 1);
     free(in);
     free(out);
 }
 
-/* External gear body with a bore: toothed wall, bore wall and the +z face (the
-** -z faces of all parts look away from the fixed camera and are not built). */
-static void gear_body(mesh *m, const gear_poly *p, double rbore, double z0, double z1)
+/* External gear body with a bore: toothed wall and the +z face (the -z faces
+** of all parts look away from the fixed camera and are not built; nor is the
+** bore wall, which the shaft or pin filling the bore always hides). The face
+** is a band from the teeth to a circle just inside the root circle (2 points
+** per tooth) and a coarse band from there to the bore. */
+static void gear_body(mesh *m, const gear_poly *p, int z, double rroot, double rbore,
+                      double z0, double z1)
 {
     wall(m, p->xy, p->n, z0, z1, 1);
-    cap(m, p->xy, p->n, rbore, z1, 1);
-    double *b = circle(0, 0, rbore, 96);
-    wall(m, b, 96, z0, z1, -1);
+    size_t nc = 2 * (size_t)z;
+    double rc = rbore + 0.97 * (rroot - rbore);
+    double *c = circle(0, 0, rc, nc), *b = circle(0, 0, rbore, NBORE);
+    band(m, p->xy, p->n, c, nc, z1, 1);
+    band(m, c, nc, b, NBORE, z1, 1);
+    free(c);
     free(b);
 }
 
-/* Ring body: internal toothed wall, outer rim, +z face. */
-static void ring_body(mesh *m, const gear_poly *p, double rout, double z0, double z1)
+/* Ring body: internal toothed wall, outer rim, +z face (teeth band to a circle
+** just outside the root circle, then a band to the rim). */
+static void ring_body(mesh *m, const gear_poly *p, int z, double rroot, double rout, double z0,
+                      double z1)
 {
     wall(m, p->xy, p->n, z0, z1, -1);
-    cap(m, p->xy, p->n, rout, z1, 1);
-    double *o = circle(0, 0, rout, 360);
-    wall(m, o, 360, z0, z1, 1);
+    size_t nc = 2 * (size_t)z;
+    double rc = rroot + 0.03 * (rout - rroot);
+    double *c = circle(0, 0, rc, nc), *o = circle(0, 0, rout, NRIM);
+    band(m, p->xy, p->n, c, nc, z1, 1);
+    band(m, c, nc, o, NRIM, z1, 1);
+    wall(m, o, NRIM, z0, z1, 1);
+    free(c);
     free(o);
 }
 
@@ -261,6 +334,74 @@ void scene_model_matrix(const gear_place *p, double m[16])
     m[12] = p->cx; m[13] = p->cy;
 }
 
+/* Sizes of every part, shared by the mesh builder and the bounds. */
+typedef struct dims {
+    double z0, z1, gap, tp, shaft_r, shaft_z0, shaft_z1, pin1, pin2, rim, plate_r, plate_in,
+        front_in;
+} dims;
+
+static void get_dims(const gear_layout *L, double face, dims *d)
+{
+    double m = L->sun.m;
+    d->z0 = -face / 2;
+    d->z1 = face / 2;
+    d->gap = 0.6 * m;              /* plate gap */
+    d->tp = 0.16 * face + 0.8 * m; /* plate thickness */
+    d->shaft_r = 0.42 * gear_root_radius(&L->sun);
+    /* the shaft and the pins start just below the gears' faces: deeper, they
+    ** are always hidden inside the sun, the planets or behind the back plate
+    ** (parallax at the 38 degree view is under 1 mm per mm of depth) */
+    d->shaft_z0 = d->z1 - m;
+    d->shaft_z1 = d->z1 + 0.25 * face;
+    d->pin1 = 0.36 * gear_root_radius(&L->p1);
+    d->pin2 = 0.36 * gear_root_radius(&L->p2);
+    d->rim = gear_root_radius(&L->ring) + 0.12 * gear_pitch_radius(&L->ring);
+    d->plate_r = fmin(L->a3 + 0.55 * gear_pitch_radius(&L->p2),
+                      gear_tip_radius(&L->ring) - 0.8 * m);
+    /* the back plate under the sun is hidden by it: start 4 m inside its root */
+    d->plate_in = fmax(d->shaft_r + 1.5 * m, gear_root_radius(&L->sun) - 4 * m);
+    d->front_in = gear_tip_radius(&L->sun) + 1.0 * m; /* the sun stays unobscured */
+}
+
+int scene_bounds(const gear_layout *L, double face, const scene_camera *cam, int w, int h,
+                 int box[4])
+{
+    dims d;
+    get_dims(L, face, &d);
+    /* every part lies inside the rim cylinder between the plates' outer faces,
+    ** or in the shaft cylinder */
+    const double cyl[2][3] = {{d.rim, d.z0 - d.gap - d.tp, d.z1 + d.gap + d.tp},
+                              {d.shaft_r, d.shaft_z0, d.shaft_z1}};
+    double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+    for (int c = 0; c < 2; c++)
+        for (int k = 0; k < 2; k++)
+            for (int i = 0; i < 256; i++) {
+                double t = 2 * M_PI * i / 256, r = cyl[c][0] / cos(M_PI / 256);
+                double p[3] = {r * cos(t), r * sin(t), cyl[c][1 + k]}, px, py;
+                if (scene_project(cam, w, h, p, &px, &py) != 0) return -1;
+                x0 = fmin(x0, px); x1 = fmax(x1, px);
+                y0 = fmin(y0, py); y1 = fmax(y1, py);
+            }
+    /* two pixels of margin for antialiasing, clamped to the image */
+    int bx0 = (int)floor(x0) - 2, by0 = (int)floor(y0) - 2;
+    int bx1 = (int)ceil(x1) + 2, by1 = (int)ceil(y1) + 2;
+    box[0] = bx0 < 0 ? 0 : bx0;
+    box[1] = by0 < 0 ? 0 : by0;
+    box[2] = (bx1 > w ? w : bx1) - box[0];
+    box[3] = (by1 > h ? h : by1) - box[1];
+    return box[2] > 0 && box[3] > 0 ? 0 : -1;
+}
+
+void scene_camera_crop(const scene_camera *cam, int w, int h, const int box[4],
+                       scene_camera *out)
+{
+    *out = *cam;
+    double ax = (double)w / box[2], ay = (double)h / box[3];
+    out->fovy = 2 * atan(tan(cam->fovy / 2) / ay);
+    out->shift_x = ax * cam->shift_x + (double)(w - 2 * box[0] - box[2]) / box[2];
+    out->shift_y = ay * cam->shift_y + (double)(box[3] - h + 2 * box[1]) / box[3];
+}
+
 void scene_default_camera(const gear_layout *L, double face, int w, int h, scene_camera *cam)
 {
     double rim = gear_root_radius(&L->ring) + 0.12 * gear_pitch_radius(&L->ring);
@@ -287,8 +428,8 @@ void scene_default_camera(const gear_layout *L, double face, int w, int h, scene
 enum { M_SUN, M_SHAFT, M_P1, M_P2, M_RING, M_BACK, M_PINS, M_FRONT, M_COUNT };
 
 typedef struct gpu_mesh {
-    GLuint vao, vbo;
-    GLsizei n;
+    GLuint vao, vbo, ibo;
+    GLsizei n; /* indices */
 } gpu_mesh;
 
 struct scene {
@@ -299,46 +440,55 @@ struct scene {
     size_t tris;
 };
 
+/* Blinn-Phong evaluated per vertex (Gouraud): llvmpipe runs the fragment
+** stage once per SAMPLE under 4x multisampling, so per-pixel lighting cost four
+** times its weight; the meshes are fine where the normals curve (flanks, rims)
+** and flat faces have a constant normal, so per-vertex lighting looks the same. */
 static const char *VS =
     "#version 330 core\n"
     "layout(location=0) in vec3 aPos;\n"
     "layout(location=1) in vec3 aNrm;\n"
     "uniform mat4 uMVP; uniform mat4 uModel;\n"
-    "out vec3 vPos; out vec3 vNrm;\n"
-    "void main(){ vec4 w = uModel*vec4(aPos,1.0); vPos = w.xyz;\n"
-    "  vNrm = mat3(uModel)*aNrm; gl_Position = uMVP*vec4(aPos,1.0); }\n";
-
-static const char *FS =
-    "#version 330 core\n"
-    "in vec3 vPos; in vec3 vNrm; out vec4 frag;\n"
-    "uniform vec3 uColor; uniform vec3 uEye; uniform float uAlpha; uniform float uSpec;\n"
+    "uniform vec3 uColor; uniform vec3 uEye; uniform float uSpec;\n"
+    "out vec3 vCol;\n"
     "void main(){\n"
-    "  vec3 N = normalize(vNrm); vec3 V = normalize(uEye - vPos);\n"
+    "  vec3 P = (uModel*vec4(aPos,1.0)).xyz;\n"
+    "  vec3 N = normalize(mat3(uModel)*aNrm); vec3 V = normalize(uEye - P);\n"
     "  if (dot(N,V) < 0.0) N = -N;\n"
     "  vec3 L1 = normalize(vec3(-0.45, 0.55, 0.70)); vec3 L2 = normalize(vec3(0.7, -0.3, 0.35));\n"
     "  vec3 H1 = normalize(L1+V); vec3 H2 = normalize(L2+V);\n"
     "  float d = 0.78*max(dot(N,L1),0.0) + 0.30*max(dot(N,L2),0.0);\n"
     "  float s = uSpec*(pow(max(dot(N,H1),0.0), 48.0) + 0.3*pow(max(dot(N,H2),0.0), 24.0));\n"
-    "  vec3 c = uColor*(0.20 + d) + vec3(s);\n"
-    "  frag = vec4(min(c, vec3(1.0)), uAlpha); }\n";
+    "  vCol = min(uColor*(0.20 + d) + vec3(s), vec3(1.0));\n"
+    "  gl_Position = uMVP*vec4(aPos,1.0); }\n";
 
+static const char *FS =
+    "#version 330 core\n"
+    "in vec3 vCol; out vec4 frag; uniform float uAlpha;\n"
+    "void main(){ frag = vec4(vCol, uAlpha); }\n";
+
+/* Uploads m into static buffers (vertex + index) and empties m. */
 static void upload(gpu_mesh *g, mesh *m)
 {
     glGenVertexArrays(1, &g->vao);
     glGenBuffers(1, &g->vbo);
+    glGenBuffers(1, &g->ibo);
     glBindVertexArray(g->vao);
     glBindBuffer(GL_ARRAY_BUFFER, g->vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(m->n * 6 * sizeof(float)), m->v, GL_STATIC_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(m->nv * 6 * sizeof(float)), m->v, GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g->ibo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(m->ni * sizeof(unsigned)), m->idx,
+                 GL_STATIC_DRAW);
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), (void *)0);
     glEnableVertexAttribArray(1);
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
                           (void *)(3 * sizeof(float)));
     glBindVertexArray(0);
-    g->n = (GLsizei)m->n;
+    g->n = (GLsizei)m->ni;
     free(m->v);
-    m->v = NULL;
-    m->n = m->cap = 0;
+    free(m->idx);
+    memset(m, 0, sizeof *m);
 }
 
 scene *scene_create(const gear_layout *L, double face, int res, sl_err *e)
@@ -359,44 +509,40 @@ scene *scene_create(const gear_layout *L, double face, int res, sl_err *e)
     s->u_spec = glGetUniformLocation(s->prog, "uSpec");
 
     gear_poly ps = {0}, p1 = {0}, p2 = {0}, pr = {0};
-    if (gear_outline(&L->sun, res, &ps, e) || gear_outline(&L->p1, res, &p1, e) ||
-        gear_outline(&L->p2, res, &p2, e) || gear_outline(&L->ring, res, &pr, e)) {
+    if (gear_outline_lod(&L->sun, res, 1, &ps, e) || gear_outline_lod(&L->p1, res, 1, &p1, e) ||
+        gear_outline_lod(&L->p2, res, 1, &p2, e) || gear_outline_lod(&L->ring, res, 1, &pr, e)) {
         gear_poly_free(&ps); gear_poly_free(&p1); gear_poly_free(&p2); gear_poly_free(&pr);
         scene_free(&s);
         return NULL;
     }
-    double z0 = -face / 2, z1 = face / 2, m = L->sun.m;
-    double gap = 0.6 * m, tp = 0.16 * face + 0.8 * m; /* plate gap and thickness */
-    double shaft_r = 0.42 * gear_root_radius(&L->sun);
-    double pin1 = 0.36 * gear_root_radius(&L->p1), pin2 = 0.36 * gear_root_radius(&L->p2);
-    double rim = gear_root_radius(&L->ring) + 0.12 * gear_pitch_radius(&L->ring);
-    double plate_r = fmin(L->a3 + 0.55 * gear_pitch_radius(&L->p2),
-                          gear_tip_radius(&L->ring) - 0.8 * m);
-    double plate_in = shaft_r + 1.5 * m;
-    double front_in = gear_tip_radius(&L->sun) + 1.0 * m; /* the sun stays unobscured */
+    dims D;
+    get_dims(L, face, &D);
+    double z0 = D.z0, z1 = D.z1, gap = D.gap, tp = D.tp, shaft_r = D.shaft_r;
+    double pin1 = D.pin1, pin2 = D.pin2, rim = D.rim, plate_r = D.plate_r;
+    double plate_in = D.plate_in, front_in = D.front_in;
     mesh mm = {0};
 
-    gear_body(&mm, &ps, shaft_r, z0, z1);
+    gear_body(&mm, &ps, L->sun.z, gear_root_radius(&L->sun), shaft_r, z0, z1);
     upload(&s->mesh[M_SUN], &mm);
-    cylinder(&mm, 0, 0, shaft_r, z0 - 3 * face, z1 + 0.25 * face, 96);
+    cylinder(&mm, 0, 0, shaft_r, D.shaft_z0, D.shaft_z1, NBORE);
     upload(&s->mesh[M_SHAFT], &mm);
-    gear_body(&mm, &p1, pin1 * 1.02, z0, z1);
+    gear_body(&mm, &p1, L->p1.z, gear_root_radius(&L->p1), pin1 * 1.02, z0, z1);
     upload(&s->mesh[M_P1], &mm);
-    gear_body(&mm, &p2, pin2 * 1.02, z0, z1);
+    gear_body(&mm, &p2, L->p2.z, gear_root_radius(&L->p2), pin2 * 1.02, z0, z1);
     upload(&s->mesh[M_P2], &mm);
-    ring_body(&mm, &pr, rim, z0, z1);
+    ring_body(&mm, &pr, L->ring.z, gear_root_radius(&L->ring), rim, z0, z1);
     upload(&s->mesh[M_RING], &mm);
-    annulus(&mm, plate_in, plate_r, z0 - gap - tp, z0 - gap, 180);
+    annulus(&mm, plate_in, plate_r, z0 - gap - tp, z0 - gap, NPLATE);
     upload(&s->mesh[M_BACK], &mm);
     for (int i = 0; i < L->n; i++) { /* pins in the carrier frame */
         double f1 = L->p1_ang[i], f2 = L->p2_ang[i];
-        cylinder(&mm, L->a1 * cos(f1), L->a1 * sin(f1), pin1, z0 - gap, z1 + gap + tp * 0.999,
-                 40);
-        cylinder(&mm, L->a3 * cos(f2), L->a3 * sin(f2), pin2, z0 - gap, z1 + gap + tp * 0.999,
-                 40);
+        cylinder(&mm, L->a1 * cos(f1), L->a1 * sin(f1), pin1, D.shaft_z0, z1 + gap + tp * 0.999,
+                 32);
+        cylinder(&mm, L->a3 * cos(f2), L->a3 * sin(f2), pin2, D.shaft_z0, z1 + gap + tp * 0.999,
+                 32);
     }
     upload(&s->mesh[M_PINS], &mm);
-    annulus(&mm, front_in, plate_r, z1 + gap, z1 + gap + tp, 180);
+    annulus(&mm, front_in, plate_r, z1 + gap, z1 + gap + tp, NPLATE);
     upload(&s->mesh[M_FRONT], &mm);
     gear_poly_free(&ps); gear_poly_free(&p1); gear_poly_free(&p2); gear_poly_free(&pr);
 
@@ -420,6 +566,7 @@ void scene_free(scene **ps)
     scene *s = *ps;
     for (int i = 0; i < M_COUNT; i++) {
         if (s->mesh[i].vbo) glDeleteBuffers(1, &s->mesh[i].vbo);
+        if (s->mesh[i].ibo) glDeleteBuffers(1, &s->mesh[i].ibo);
         if (s->mesh[i].vao) glDeleteVertexArrays(1, &s->mesh[i].vao);
     }
     if (s->prog) glDeleteProgram(s->prog);
@@ -443,7 +590,7 @@ static void draw_mesh(scene *s, const gpu_mesh *g, const double VP[16], const ge
     glUniform1f(s->u_alpha, alpha);
     glUniform1f(s->u_spec, spec);
     glBindVertexArray(g->vao);
-    glDrawArrays(GL_TRIANGLES, 0, g->n);
+    glDrawElements(GL_TRIANGLES, g->n, GL_UNSIGNED_INT, (void *)0);
 }
 
 int scene_draw(scene *s, const scene_camera *cam, const gear_angles *a, int w, int h,
@@ -466,7 +613,7 @@ int scene_draw(scene *s, const scene_camera *cam, const gear_angles *a, int w, i
     glEnable(GL_CULL_FACE);
     glCullFace(GL_BACK);
     glFrontFace(GL_CCW);
-    glClearColor(0.11f, 0.12f, 0.15f, 1.0f);
+    glClearColor(SCENE_BG_R / 255.0f, SCENE_BG_G / 255.0f, SCENE_BG_B / 255.0f, 1.0f);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     glUseProgram(s->prog);
     glUniform3f(s->u_eye, (float)cam->eye[0], (float)cam->eye[1], (float)cam->eye[2]);

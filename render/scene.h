@@ -6,7 +6,7 @@
 ** internal teeth and an outer rim, and the carrier as two plates joined by the
 ** planet pins: the back plate is opaque, the front plate translucent (alpha
 ** 0.25) so the planets show through it. The gear axis is world +z; the face of
-** the set looks towards +z. Lighting is Blinn-Phong with a key and a fill light;
+** the set looks towards +z. Lighting is Blinn-Phong (per vertex) with a key and a fill light;
 ** colours: sun gold, P1 blue, P2 green, ring steel grey, carrier violet.
 **
 ** The camera is fixed: a three-quarter view from the +z side, the set shifted
@@ -23,6 +23,12 @@
 #include "util.h"
 
 enum { SCENE_OK = 0, SCENE_ERR_ARG = -1, SCENE_ERR_GL = -2 };
+
+/* Background colour of every frame (sRGB bytes), so callers can compose a
+** cropped render onto a background of exactly the same colour. */
+#define SCENE_BG_R 28
+#define SCENE_BG_G 31
+#define SCENE_BG_B 38
 
 typedef struct scene scene;
 
@@ -49,6 +55,19 @@ size_t scene_triangles(const scene *s);
 ** 82 % of the image height and, when w/h > 1.4, shifts the set right so its
 ** centre sits at 63 % of the width. */
 void scene_default_camera(const gear_layout *L, double face, int w, int h, scene_camera *cam);
+
+/* Pixel rectangle box = {x, y, width, height} (y down from the top) that holds
+** every part of the set at any pose, seen through cam in a w x h image (with
+** two pixels of margin, clamped to the image). Returns 0, or -1 if the set is
+** partly behind the camera or outside the image. */
+int scene_bounds(const gear_layout *L, double face, const scene_camera *cam, int w, int h,
+                 int box[4]);
+
+/* Camera for rendering only the sub-rectangle box of cam's w x h image into a
+** box[2] x box[3] image: the same projection, narrowed and shifted, so the
+** crop shows exactly those pixels of the full frame (up to rounding). */
+void scene_camera_crop(const scene_camera *cam, int w, int h, const int box[4],
+                       scene_camera *out);
 
 /* Column-major 4x4 view and projection matrices (OpenGL convention; the
 ** projection includes the NDC shift). */

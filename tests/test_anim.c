@@ -153,7 +153,7 @@ static unsigned char *render_small(int w, int h)
                         .alpha = 20 * M_PI / 180, .thin = 0.04};
     gear_layout L;
     assert_int_equal(gear_layout_compute(&gs, &L, NULL), GEAR_OK);
-    scene *s = scene_create(&L, 0.03, 6, &e);
+    scene *s = scene_create(&L, 0.03, 2, &e); /* the animation's flank resolution */
     if (!s) fail_msg("%s", e.msg);
     scene_camera cam;
     scene_default_camera(&L, 0.03, w, h, &cam);
@@ -206,6 +206,57 @@ static void test_golden_render(void **state)
     assert_true(rms <= 2.0);
     free(gold);
     free(px);
+}
+
+/* The animation renders only scene_bounds' rectangle with scene_camera_crop:
+** composed onto the background it must match the full-frame render, and the
+** full render must be pure background outside the rectangle. */
+static void test_crop_render(void **state)
+{
+    (void)state;
+    const int w = 320, h = 180;
+    sl_err e = {0};
+    gear_set_spec gs = {.zs = 54, .zp1 = 21, .zp2 = 19, .zr = 108, .nplanets = 3, .m = 2e-3,
+                        .alpha = 20 * M_PI / 180, .thin = 0.04};
+    gear_layout L;
+    assert_int_equal(gear_layout_compute(&gs, &L, NULL), GEAR_OK);
+    scene_camera cam, cc;
+    scene_default_camera(&L, 0.03, w, h, &cam);
+    int box[4];
+    assert_int_equal(scene_bounds(&L, 0.03, &cam, w, h, box), 0);
+    assert_true(box[0] > w / 4 && box[2] < w / 2 + w / 8 && box[3] <= h);
+    scene_camera_crop(&cam, w, h, box, &cc);
+    gear_angles a;
+    gear_angles_rigid(&L, 0.3, 0.1, &a);
+    unsigned char *full = malloc((size_t)w * h * 4), *crop = malloc((size_t)box[2] * box[3] * 4);
+    for (int pass = 0; pass < 2; pass++) {
+        int cw = pass ? box[2] : w, ch = pass ? box[3] : h;
+        glr_ctx *c = glr_create(GLR_BACKEND_AUTO, cw, ch, 4, &e);
+        if (!c) fail_msg("%s", e.msg);
+        scene *s = scene_create(&L, 0.03, 2, &e);
+        if (!s) fail_msg("%s", e.msg);
+        assert_int_equal(glr_begin(c), GLR_OK);
+        assert_int_equal(scene_draw(s, pass ? &cc : &cam, &a, cw, ch, &e), SCENE_OK);
+        assert_int_equal(glr_read(c, GLR_BGRA, pass ? crop : full, (size_t)cw * 4, &e), GLR_OK);
+        scene_free(&s);
+        glr_free(&c);
+    }
+    double sum = 0;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            const unsigned char *f = full + ((size_t)y * w + x) * 4;
+            int in = x >= box[0] && x < box[0] + box[2] && y >= box[1] && y < box[1] + box[3];
+            unsigned char bg[4] = {SCENE_BG_B, SCENE_BG_G, SCENE_BG_R, 255};
+            const unsigned char *q =
+                in ? crop + ((size_t)(y - box[1]) * box[2] + (x - box[0])) * 4 : bg;
+            if (!in) assert_memory_equal(f, bg, 4);
+            for (int k = 0; k < 3; k++) sum += (double)(f[k] - q[k]) * (f[k] - q[k]);
+        }
+    double rms = sqrt(sum / ((double)w * h * 3));
+    if (rms > 0.5) fprintf(stderr, "crop RMS %.3f\n", rms);
+    assert_true(rms <= 0.5);
+    free(full);
+    free(crop);
 }
 
 /* ---- the pipeline ---- */
@@ -356,6 +407,7 @@ int main(void)
         cmocka_unit_test(test_angles),
         cmocka_unit_test(test_camera_pose),
         cmocka_unit_test(test_golden_render),
+        cmocka_unit_test(test_crop_render),
         cmocka_unit_test(test_pipeline),
         cmocka_unit_test(test_bench),
     };

@@ -177,15 +177,19 @@ typedef struct meshset {
     gear_poly sun, p1, p2, ring;
 } meshset;
 
-static void meshset_init(meshset *m, double thin)
+/* Outlines with `res` segments per flank; arc_seg as gear_outline_lod (0 =
+** gear_outline's sampling). */
+static void meshset_init_lod(meshset *m, double thin, int res, int arc_seg)
 {
     gear_set_spec s = ref_set(thin);
     assert_int_equal(gear_layout_compute(&s, &m->L, NULL), GEAR_OK);
-    assert_int_equal(gear_outline(&m->L.sun, 10, &m->sun, NULL), GEAR_OK);
-    assert_int_equal(gear_outline(&m->L.p1, 10, &m->p1, NULL), GEAR_OK);
-    assert_int_equal(gear_outline(&m->L.p2, 10, &m->p2, NULL), GEAR_OK);
-    assert_int_equal(gear_outline(&m->L.ring, 10, &m->ring, NULL), GEAR_OK);
+    assert_int_equal(gear_outline_lod(&m->L.sun, res, arc_seg, &m->sun, NULL), GEAR_OK);
+    assert_int_equal(gear_outline_lod(&m->L.p1, res, arc_seg, &m->p1, NULL), GEAR_OK);
+    assert_int_equal(gear_outline_lod(&m->L.p2, res, arc_seg, &m->p2, NULL), GEAR_OK);
+    assert_int_equal(gear_outline_lod(&m->L.ring, res, arc_seg, &m->ring, NULL), GEAR_OK);
 }
+
+static void meshset_init(meshset *m, double thin) { meshset_init_lod(m, thin, 10, 0); }
 
 static void meshset_free(meshset *m)
 {
@@ -272,6 +276,37 @@ static void test_bad_specs(void **state)
     assert_non_null(strstr(e.msg, "pointed"));
 }
 
+/* The coarse outlines the renderer uses (2 segments per flank, one per tip
+** half, fillet and root half arc): about 12 points per tooth, the same
+** pitch-circle thickness, and still no interpenetration with the 0.04 m
+** backlash allowance (the chord sagitta stays far below it). */
+static void test_outline_lod(void **state)
+{
+    (void)state;
+    meshset m;
+    meshset_init_lod(&m, 0.04, 2, 1);
+    const gear_poly *polys[4] = {&m.sun, &m.p1, &m.p2, &m.ring};
+    const gear_spec *specs[4] = {&m.L.sun, &m.L.p1, &m.L.p2, &m.L.ring};
+    for (int i = 0; i < 4; i++) {
+        gear_poly fine = {0};
+        assert_int_equal(gear_outline(specs[i], 10, &fine, NULL), GEAR_OK);
+        assert_true(polys[i]->n <= 14 * (size_t)specs[i]->z);
+        assert_true(polys[i]->n * 2 < fine.n);
+        /* every coarse vertex lies on the fine outline's curves: within 1 um */
+        for (size_t j = 0; j < polys[i]->n; j += 3) {
+            gear_poly one = {1, polys[i]->xy + 2 * j};
+            assert_true(gear_poly_distance(&one, &fine) < 1e-6);
+        }
+        gear_poly_free(&fine);
+    }
+    for (int k = 0; k < 23; k++) {
+        gear_angles a;
+        gear_angles_rigid(&m.L, k * 0.0131, (k % 2) ? 0.0 : -0.37 * k * 0.0131, &a);
+        for (int p = 0; p < 3; p++) assert_int_equal(count_overlaps(&m, &a, p, NULL), 0);
+    }
+    meshset_free(&m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -281,6 +316,7 @@ int main(void)
         cmocka_unit_test(test_layout),
         cmocka_unit_test(test_no_interpenetration),
         cmocka_unit_test(test_bad_specs),
+        cmocka_unit_test(test_outline_lod),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
