@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <pthread.h>
+
 #include "run.h"
 
 static int cmp(const void *a, const void *b)
@@ -34,6 +36,34 @@ static int solve_all(const scenario *s, int only_first)
     return 0;
 }
 
+typedef struct half {
+    const scenario *s;
+    int from, step, rc;
+} half;
+
+static void *solve_half(void *arg)
+{
+    half *h = arg;
+    for (int i = h->from; i < h->s->ncases; i += h->step) {
+        run_metrics m;
+        sl_err e = {0};
+        if (run_case_mem(&h->s->cases[i], &m, NULL, NULL, &e) != 0) h->rc = -1;
+    }
+    return NULL;
+}
+
+/* The campaign on two threads (cases interleaved), wall seconds. */
+static double campaign_2threads(const scenario *s)
+{
+    double w0 = sl_wall_time();
+    half h[2] = {{s, 0, 2, 0}, {s, 1, 2, 0}};
+    pthread_t t;
+    pthread_create(&t, NULL, solve_half, &h[1]);
+    solve_half(&h[0]);
+    pthread_join(t, NULL);
+    return sl_wall_time() - w0;
+}
+
 int main(int argc, char **argv)
 {
     const char *base = argc > 1 ? argv[1] : "scenarios/baseline.ini";
@@ -45,7 +75,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench: %s\n", e.msg);
         return 2;
     }
-    double bc[64], bw[64], pc[64], pw[64];
+    double bc[64], bw[64], pc[64], pw[64], p2[64];
     if (reps > 64) reps = 64;
     for (int r = 0; r < reps; r++) {
         double c0 = sl_cpu_time(), w0 = sl_wall_time();
@@ -57,11 +87,13 @@ int main(int argc, char **argv)
         if (solve_all(sp, 0)) return 3;
         pc[r] = sl_cpu_time() - c0;
         pw[r] = sl_wall_time() - w0;
+        p2[r] = campaign_2threads(sp);
     }
     printf("{\"baseline_cpu_ms\": %.3f, \"baseline_wall_ms\": %.3f, \"campaign_cases\": %d, "
-           "\"campaign_cpu_s\": %.4f, \"campaign_wall_s\": %.4f, \"runs\": %d}\n",
+           "\"campaign_cpu_s\": %.4f, \"campaign_wall_s\": %.4f, "
+           "\"campaign_wall_s_2threads\": %.4f, \"runs\": %d}\n",
            1e3 * median(bc, reps), 1e3 * median(bw, reps), sp->ncases, median(pc, reps),
-           median(pw, reps), reps);
+           median(pw, reps), median(p2, reps), reps);
     sc_free(&sb);
     sc_free(&sp);
     return 0;

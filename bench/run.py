@@ -69,7 +69,8 @@ def core():
                     "baseline_solve_wall_ms": r["baseline_wall_ms"],
                     "campaign_cases": r["campaign_cases"],
                     "campaign_solve_cpu_s": r["campaign_cpu_s"],
-                    "campaign_solve_wall_s": r["campaign_wall_s"]})
+                    "campaign_solve_wall_s": r["campaign_wall_s"],
+                    "campaign_solve_wall_s_2threads": r["campaign_wall_s_2threads"]})
     walls = []
     for i in range(8):
         t0 = time.perf_counter()
@@ -146,7 +147,8 @@ def report():
 
 TARGETS = [
     ("baseline_solve_cpu_ms", "<", 20, "ms"),
-    ("campaign_solve_cpu_s", "<", 0.3, "s (one core)"),
+    ("campaign_solve_cpu_s", "<", 0.3, "s (CPU, one core)"),
+    ("campaign_solve_wall_s_2threads", "<", 0.3, "s (wall, 2 threads)"),
     ("campaign_process_wall_s_j2", "<", 0.3, "s (-j 2, files written)"),
     ("baseline_process_wall_s", "<", 0.25, "s"),
     ("solve_vs_scipy", ">=", 50, "x"),

@@ -399,11 +399,20 @@ static void *worker(void *arg)
         J->done++;
         if (!J->o->quiet) {
             const run_case_result *r = &J->res[i];
-            if (r->ok)
+            if (isatty(2) && r->ok) {
+                /* a bar on a terminal, plain lines otherwise */
+                int n = J->s->ncases, w = 30, f = n ? J->done * w / n : w;
+                fprintf(stderr, "\r[%.*s%*s] %d/%d %-24.24s", f,
+                        "##############################", w - f, "", J->done, n,
+                        J->s->cases[i].id);
+                if (J->done == n) fputc('\n', stderr);
+            } else if (r->ok) {
                 fprintf(stderr, "[%d/%d] case %s: %ld steps, %.1f ms\n", J->done, J->s->ncases,
                         J->s->cases[i].id, r->m.st.steps, r->m.st.wall_ms);
-            else
-                fprintf(stderr, "[%d/%d] %s\n", J->done, J->s->ncases, r->error);
+            } else {
+                fprintf(stderr, "%s[%d/%d] %s\n", isatty(2) ? "\n" : "", J->done, J->s->ncases,
+                        r->error);
+            }
         }
         pthread_mutex_unlock(&J->mu);
     }

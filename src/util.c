@@ -403,10 +403,36 @@ void sl_fmt_double(char *out, size_t n, double v)
     snprintf(out, n, "%.10g", v);
 }
 
+/* Writes the decimal digits of n (n < 10^19) into buf backwards from end;
+** returns the start. Two digits per division. */
+static char *digits_back(char *end, unsigned long long n, int mindigits)
+{
+    static const char PAIRS[] = "00010203040506070809101112131415161718192021222324252627282930"
+                                "31323334353637383940414243444546474849505152535455565758596061"
+                                "62636465666768697071727374757677787980818283848586878889909192"
+                                "93949596979899";
+    char *p = end;
+    while (n >= 100) {
+        unsigned r = (unsigned)(n % 100);
+        n /= 100;
+        *--p = PAIRS[2 * r + 1];
+        *--p = PAIRS[2 * r];
+    }
+    if (n >= 10) {
+        *--p = PAIRS[2 * n + 1];
+        *--p = PAIRS[2 * n];
+    } else {
+        *--p = (char)('0' + n);
+    }
+    while (end - p < mindigits) *--p = '0';
+    return p;
+}
+
 int sl_fmt_g9(char *out, double v)
 {
-    static const double P10[] = {1e-4, 1e-3, 1e-2, 1e-1, 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10,
-                                 1e11, 1e12, 1e13, 1e14, 1e15, 1e16};
+    static const double P10[] = {1e-4, 1e-3, 1e-2, 1e-1, 1e0,  1e1,  1e2,  1e3,  1e4,
+                                 1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11, 1e12, 1e13,
+                                 1e14, 1e15, 1e16};
     if (!isfinite(v)) {
         memcpy(out, "nan", 4);
         return 3;
@@ -416,28 +442,45 @@ int sl_fmt_g9(char *out, double v)
         return 1;
     }
     double a = fabs(v);
-    if (a < 1e-4 || a >= 1e9) return snprintf(out, 32, "%.9g", v);
+    int w = 0;
+    if (v < 0) out[w++] = '-';
+    if (a < 1e-4 || a >= 1e9) {
+        /* d.dddddddde[+-]XX */
+        int ex = (int)floor(log10(a));
+        double m = a / pow(10, ex);
+        unsigned long long n = (unsigned long long)llround(m * 1e8);
+        if (n >= 1000000000ULL) {
+            n /= 10;
+            ex++;
+        }
+        char tmp[24], *end = tmp + sizeof tmp, *p = digits_back(end, n, 9);
+        int last = (int)(end - p);
+        while (last > 1 && p[last - 1] == '0') last--;
+        out[w++] = p[0];
+        if (last > 1) {
+            out[w++] = '.';
+            memcpy(out + w, p + 1, (size_t)(last - 1));
+            w += last - 1;
+        }
+        w += snprintf(out + w, 8, "e%c%02d", ex < 0 ? '-' : '+', ex < 0 ? -ex : ex);
+        return w;
+    }
     int e10 = -4;
     while (e10 < 8 && a >= P10[e10 + 5]) e10++; /* a in [10^e10, 10^(e10+1)) */
     int d = 8 - e10; /* decimals for 9 significant digits */
     if (d < 0) d = 0;
     if (d > 12) d = 12;
     unsigned long long n = (unsigned long long)llround(a * P10[d + 4]);
-    char tmp[32];
-    int len = 0;
-    do {
-        tmp[len++] = (char)('0' + n % 10);
-        n /= 10;
-    } while (n || len <= d);
-    /* tmp holds digits reversed; the first d are decimals */
-    int start = 0;
-    while (start < d && tmp[start] == '0') start++; /* trailing zeros of decimals */
-    int w = 0;
-    if (v < 0) out[w++] = '-';
-    for (int i = len - 1; i >= d; i--) out[w++] = tmp[i];
-    if (start < d) {
+    char tmp[32], *end = tmp + sizeof tmp, *p = digits_back(end, n, d + 1);
+    int len = (int)(end - p), ip = len - d;
+    memcpy(out + w, p, (size_t)ip);
+    w += ip;
+    int last = len;
+    while (last > ip && p[last - 1] == '0') last--;
+    if (last > ip) {
         out[w++] = '.';
-        for (int i = d - 1; i >= start; i--) out[w++] = tmp[i];
+        memcpy(out + w, p + ip, (size_t)(last - ip));
+        w += last - ip;
     }
     out[w] = 0;
     return w;

@@ -395,6 +395,12 @@ static void test_bench(void **state)
     if (anim_bench(&g, &s.track, &o, &st, &png_only, &e) != ANIM_OK) fail_msg("%s", e.msg);
     fprintf(stderr, "bench: spin scale %g, time scale %g, contact sheet %zu bytes\n",
             st.spin_scale, st.time_scale, st.sheet_bytes);
+    /* one machine-readable line for make bench (bench/run.py) */
+    fprintf(stderr, "BENCH_JSON {\"frames\": %d, \"frames_per_s\": %.3f, \"frames_wall_s\": %.4f, "
+            "\"frames_png_only_s\": %.4f, \"frames_vs_png_encode\": %.4f, "
+            "\"frames_png_mb\": %.2f, \"frames_webp_mb\": %.2f}\n",
+            st.frames, st.fps, st.wall_s, png_only, png_only > 0 ? st.wall_s / png_only : -1,
+            st.png_bytes / 1048576.0, st.webp_bytes / 1048576.0);
     if (!od) rm_rf(dir);
     free(dir);
     anim_synth_free(&s);
