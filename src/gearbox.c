@@ -271,10 +271,10 @@ int gb_derive(const gb_params *P, gb_derived *D, sl_err *e)
         double Tload = 0.5 * (load_at(P, wr0) + load_at(P, P->w_in));
         double Tdrag = TL - Tload;
         double alo = TL, ahi = 4 * a_rigid + 10;
-        for (int it = 0; it < 36; it++) {
+        for (int it = 0; it < 40; it++) {
             double a = 0.5 * (alo + ahi);
             double w1 = wr0, w2 = wr0, th = Tload / k, t = 0;
-            int n = 1200;
+            int n = 2000;
             double h = 2 * Dd / n, tl = 1e300;
             for (int i = 0; i < n; i++) {
                 /* explicit midpoint on the smooth two-mass model */
