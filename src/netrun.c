@@ -106,29 +106,6 @@ int netrun_sim(nl_model *m, const sc_sim *S, double t_end, netrun_row_fn cb, voi
 
 /* ---- files ------------------------------------------------------------------ */
 
-static void json_str(sl_buf *b, const char *s)
-{
-    sl_buf_puts(b, "\"");
-    for (; *s; s++) {
-        unsigned char ch = (unsigned char)*s;
-        if (ch == '"' || ch == '\\') sl_buf_printf(b, "\\%c", ch);
-        else if (ch < 0x20) sl_buf_printf(b, "\\u%04x", ch);
-        else sl_buf_put(b, s, 1);
-    }
-    sl_buf_puts(b, "\"");
-}
-
-static void json_num(sl_buf *b, double v)
-{
-    char t[40];
-    if (!isfinite(v)) {
-        sl_buf_puts(b, "null");
-        return;
-    }
-    sl_fmt_double(t, sizeof t, v);
-    sl_buf_puts(b, t);
-}
-
 typedef struct csvctx {
     FILE *fp;
     int n;
@@ -186,9 +163,9 @@ static void events_csv(const nl_model *m, sl_buf *csv, sl_buf *json)
                 if (col[i] >= 0) cur[col[i]] = L->ev_to[pos[i]];
                 sl_buf_puts(json, nj++ ? ",\n    " : "\n    ");
                 sl_buf_puts(json, "{\"t\": ");
-                json_num(json, L->ev_t[pos[i]]);
+                sl_json_num(json, L->ev_t[pos[i]]);
                 sl_buf_puts(json, ", \"element\": ");
-                json_str(json, nl_logged_name(m, i));
+                sl_json_str(json, nl_logged_name(m, i));
                 sl_buf_printf(json, ", \"from\": %d, \"to\": %d}", L->ev_from[pos[i]],
                               L->ev_to[pos[i]]);
                 pos[i]++;
@@ -246,32 +223,32 @@ int netrun_case(const scenario *s, const sc_case *c, const char *netlist_path,
     events_csv(m, &ev, &evj);
     if (sl_write_file_atomic(evp, ev.data, ev.len, e) != 0) goto done;
     sl_buf_puts(&js, "{\n  \"case\": ");
-    json_str(&js, c->id);
+    sl_json_str(&js, c->id);
     sl_buf_puts(&js, ",\n  \"model\": \"netlist\",\n  \"netlist\": ");
-    json_str(&js, path);
+    sl_json_str(&js, path);
     bg_prog *p = nl_prog(m);
     sl_buf_printf(&js, ",\n  \"states\": %d,\n  \"eliminated_inertias\": %d,\n  \"outputs\": [",
                   bg_nstates(p), bg_eliminated(p));
     for (int j = 0; j < nout; j++) {
         if (j) sl_buf_puts(&js, ", ");
-        json_str(&js, nl_out_name(m, j));
+        sl_json_str(&js, nl_out_name(m, j));
     }
     sl_buf_printf(&js, "],\n  \"solver\": {\"method\": \"CVODES BDF (max order 2)\", \"rtol\": ");
-    json_num(&js, c->P.sim.rtol);
+    sl_json_num(&js, c->P.sim.rtol);
     sl_buf_printf(&js, ", \"steps\": %ld, \"rhs_evals\": %ld, \"jac_evals\": %ld, "
                   "\"root_events\": %ld, \"restarts\": %ld, \"wall_ms\": ",
                   st.steps, st.rhs_evals, st.jac_evals, st.root_events, st.restarts);
-    json_num(&js, st.wall_ms);
+    sl_json_num(&js, st.wall_ms);
     sl_buf_puts(&js, ", \"t_reached\": ");
-    json_num(&js, st.t_reached);
+    sl_json_num(&js, st.t_reached);
     sl_buf_puts(&js, "},\n  \"events\": [");
     if (evj.len) sl_buf_put(&js, evj.data, evj.len);
     sl_buf_puts(&js, evj.len ? "\n  ],\n  \"final\": {" : "],\n  \"final\": {");
     for (int j = 0; j < nout; j++) {
         sl_buf_puts(&js, j ? ", " : "");
-        json_str(&js, nl_out_name(m, j));
+        sl_json_str(&js, nl_out_name(m, j));
         sl_buf_puts(&js, ": ");
-        json_num(&js, last[j]);
+        sl_json_num(&js, last[j]);
     }
     sl_buf_puts(&js, "}\n}\n");
     if (sl_write_file_atomic(mp, js.data, js.len, e) != 0) goto done;

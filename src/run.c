@@ -230,35 +230,12 @@ int run_case_mem(const sc_case *c, run_metrics *m, void (*row_cb)(void *ctx, con
 
 /* ---- JSON writers -------------------------------------------------------- */
 
-static void json_str(sl_buf *b, const char *s)
-{
-    sl_buf_puts(b, "\"");
-    for (; *s; s++) {
-        unsigned char ch = (unsigned char)*s;
-        if (ch == '"' || ch == '\\') sl_buf_printf(b, "\\%c", ch);
-        else if (ch < 0x20) sl_buf_printf(b, "\\u%04x", ch);
-        else sl_buf_put(b, s, 1);
-    }
-    sl_buf_puts(b, "\"");
-}
-
-static void json_num(sl_buf *b, double v)
-{
-    if (!isfinite(v)) {
-        sl_buf_puts(b, "null");
-        return;
-    }
-    char t[32];
-    snprintf(t, sizeof t, "%.10g", v);
-    sl_buf_puts(b, t);
-}
-
 static void json_members(sl_buf *b, const double *v)
 {
     sl_buf_puts(b, "{");
     for (int k = 0; k < 6; k++) {
         sl_buf_printf(b, "%s\"%s\": ", k ? ", " : "", RUN_MEMBERS[k]);
-        json_num(b, v[k]);
+        sl_json_num(b, v[k]);
     }
     sl_buf_puts(b, "}");
 }
@@ -266,7 +243,7 @@ static void json_members(sl_buf *b, const double *v)
 static void metrics_json(sl_buf *b, const sc_case *c, const run_metrics *m)
 {
     sl_buf_puts(b, "{\n  \"case\": ");
-    json_str(b, c->id);
+    sl_json_str(b, c->id);
     sl_buf_puts(b, ",\n  \"steady_low\": ");
     json_members(b, m->steady_low);
     sl_buf_puts(b, ",\n  \"steady_high\": ");
@@ -280,36 +257,36 @@ static void metrics_json(sl_buf *b, const sc_case *c, const run_metrics *m)
     };
     for (size_t i = 0; i < sizeof f / sizeof f[0]; i++) {
         sl_buf_printf(b, ",\n  \"%s\": ", f[i].k);
-        json_num(b, f[i].v);
+        sl_json_num(b, f[i].v);
     }
     sl_buf_puts(b, ",\n  \"phases\": {\"torque_phase_end_s\": ");
-    json_num(b, m->torque_phase_end);
+    sl_json_num(b, m->torque_phase_end);
     sl_buf_puts(b, ", \"torque_phase_s\": ");
-    json_num(b, m->torque_phase_s);
+    sl_json_num(b, m->torque_phase_s);
     sl_buf_puts(b, ", \"inertia_phase_s\": ");
-    json_num(b, m->inertia_phase_s);
+    sl_json_num(b, m->inertia_phase_s);
     sl_buf_puts(b, ", \"lockup_s\": ");
-    json_num(b, m->lockup_time);
+    sl_json_num(b, m->lockup_time);
     sl_buf_puts(b, "},\n  \"energy\": {\"motor_work_J\": ");
-    json_num(b, m->W_motor);
+    sl_json_num(b, m->W_motor);
     sl_buf_puts(b, ", \"load_work_J\": ");
-    json_num(b, m->W_load);
+    sl_json_num(b, m->W_load);
     sl_buf_puts(b, ", \"stored_change_J\": ");
-    json_num(b, m->dE_stored);
+    sl_json_num(b, m->dE_stored);
     sl_buf_puts(b, ", \"dissipated_J\": {");
     for (int i = 0; i < m->ndiss; i++) {
         sl_buf_printf(b, "%s\"%s\": ", i ? ", " : "", m->diss_name[i]);
-        json_num(b, m->diss[i]);
+        sl_json_num(b, m->diss[i]);
     }
     sl_buf_puts(b, "}, \"residual_J\": ");
-    json_num(b, m->residual);
+    sl_json_num(b, m->residual);
     sl_buf_puts(b, ", \"residual_pct\": ");
-    json_num(b, m->residual_pct);
+    sl_json_num(b, m->residual_pct);
     sl_buf_printf(b, "},\n  \"states\": %d,\n  \"solver\": {\"steps\": %ld, \"rhs_evals\": %ld, "
                   "\"jac_evals\": %ld, \"root_events\": %ld, \"restarts\": %ld, \"wall_ms\": ",
                   m->nstates, m->st.steps, m->st.rhs_evals, m->st.jac_evals, m->st.root_events,
                   m->st.restarts);
-    json_num(b, m->st.wall_ms);
+    sl_json_num(b, m->st.wall_ms);
     sl_buf_puts(b, "}\n}\n");
 }
 
@@ -423,35 +400,35 @@ static void manifest_json(sl_buf *b, const scenario *s, const run_opts *o,
                           const run_case_result *res)
 {
     sl_buf_puts(b, "{\n  \"tool\": \"shiftlab\",\n  \"version\": \"" SL_VERSION "\",\n  \"scenario\": ");
-    json_str(b, s->path);
+    sl_json_str(b, s->path);
     sl_buf_puts(b, ",\n  \"scenario_name\": ");
-    json_str(b, s->name);
+    sl_json_str(b, s->name);
     sl_buf_printf(b, ",\n  \"scenario_hash\": \"%s\",\n  \"command\": ", s->hash);
-    json_str(b, o->cmdline ? o->cmdline : "");
+    sl_json_str(b, o->cmdline ? o->cmdline : "");
     sl_buf_puts(b, ",\n  \"columns\": [");
     for (int i = 0; i < GB_NCOLS; i++) {
         if (i) sl_buf_puts(b, ", ");
-        json_str(b, GB_COLUMNS[i]);
+        sl_json_str(b, GB_COLUMNS[i]);
     }
     sl_buf_puts(b, "],\n  \"cases\": [\n");
     for (int i = 0; i < s->ncases; i++) {
         const sc_case *c = &s->cases[i];
         sl_buf_puts(b, "    {\"id\": ");
-        json_str(b, c->id);
+        sl_json_str(b, c->id);
         sl_buf_puts(b, ", \"group\": ");
-        json_str(b, c->group);
+        sl_json_str(b, c->group);
         sl_buf_printf(b, ", \"status\": \"%s\"", res[i].ok ? "ok" : "failed");
         if (!res[i].ok) {
             sl_buf_puts(b, ", \"error\": ");
-            json_str(b, res[i].error);
+            sl_json_str(b, res[i].error);
             sl_buf_printf(b, ", \"exit_code\": %d", res[i].code);
         }
         sl_buf_puts(b, ", \"overrides\": {");
         for (int k = 0; k < c->nover; k++) {
             if (k) sl_buf_puts(b, ", ");
-            json_str(b, c->over_key[k]);
+            sl_json_str(b, c->over_key[k]);
             sl_buf_puts(b, ": ");
-            json_str(b, c->over_val[k]);
+            sl_json_str(b, c->over_val[k]);
         }
         sl_buf_puts(b, "}, \"files\": ");
         if (res[i].ok)

@@ -76,6 +76,28 @@ out:
     if (w) N_VDestroy(w);
 }
 
+/* Delivers the grid points k.. up to time t (all remaining ones, clamped to t,
+** when flush) by interpolation; quadratures at the last point only unless
+** asked for everywhere. Returns the callback's non-zero to stop. */
+static int emit(simctx *c, void *mem, N_Vector yi, N_Vector qi, double t, int flush, long *k,
+                long nout, sim_out_fn out, void *octx)
+{
+    const sim_opts *o = c->o;
+    int nq = o->quad ? o->nquad : 0;
+    while (*k <= nout) {
+        double tk = o->t0 + (double)*k * o->dt_out;
+        if (!flush && tk > t + 1e-12 * (1 + fabs(t))) break;
+        if (tk > t) tk = t;
+        CVodeGetDky(mem, tk, 0, yi);
+        int lastpt = nq && (*k == nout || o->quad_every_point);
+        if (lastpt) CVodeGetQuadDky(mem, tk, 0, qi);
+        if (out(octx, c->p, tk, N_VGetArrayPointer(yi), lastpt ? N_VGetArrayPointer(qi) : NULL))
+            return -1;
+        (*k)++;
+    }
+    return 0;
+}
+
 int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, void *octx,
             sim_stats *st, sl_err *e)
 {
@@ -172,17 +194,7 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
             goto done;
         }
         t = tret;
-        while (k <= nout) {
-            double tk = o->t0 + (double)k * o->dt_out;
-            if (tk > t + 1e-12 * (1 + fabs(t))) break;
-            if (tk > t) tk = t;
-            CVodeGetDky(mem, tk, 0, yi);
-            int lastpt = nq && (k == nout || o->quad_every_point);
-            if (lastpt) CVodeGetQuadDky(mem, tk, 0, qi);
-            if (out(octx, p, tk, N_VGetArrayPointer(yi), lastpt ? N_VGetArrayPointer(qi) : NULL) != 0)
-                goto cb_fail;
-            k++;
-        }
+        if (emit(&c, mem, yi, qi, t, 0, &k, nout, out, octx) != 0) goto cb_fail;
         int restart = 0;
         if (flag == CV_ROOT_RETURN) {
             st->root_events++;
@@ -213,15 +225,7 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
         }
     }
     /* flush remaining output points at t_end exactly */
-    while (k <= nout) {
-        double tk = fmin(o->t0 + (double)k * o->dt_out, t);
-        CVodeGetDky(mem, tk, 0, yi);
-        int lastpt = nq && (k == nout || o->quad_every_point);
-        if (lastpt) CVodeGetQuadDky(mem, tk, 0, qi);
-        if (out(octx, p, tk, N_VGetArrayPointer(yi), lastpt ? N_VGetArrayPointer(qi) : NULL) != 0)
-            goto cb_fail;
-        k++;
-    }
+    if (emit(&c, mem, yi, qi, t, 1, &k, nout, out, octx) != 0) goto cb_fail;
     st->t_reached = t;
     rc = 0;
     goto done;

@@ -145,6 +145,27 @@ void sl_buf_free(sl_buf *b)
     b->len = b->cap = 0;
 }
 
+void sl_json_str(sl_buf *b, const char *s)
+{
+    sl_buf_puts(b, "\"");
+    for (; *s; s++) {
+        unsigned char ch = (unsigned char)*s;
+        if (ch == '"' || ch == '\\') sl_buf_printf(b, "\\%c", ch);
+        else if (ch < 0x20) sl_buf_printf(b, "\\u%04x", ch);
+        else sl_buf_put(b, s, 1);
+    }
+    sl_buf_puts(b, "\"");
+}
+
+void sl_json_num(sl_buf *b, double v)
+{
+    if (!isfinite(v)) {
+        sl_buf_puts(b, "null");
+        return;
+    }
+    sl_buf_printf(b, "%.10g", v);
+}
+
 int sl_atomic_open(sl_atomic *a, const char *path, sl_err *e)
 {
     a->fp = NULL;

@@ -47,6 +47,11 @@ void sl_buf_puts(sl_buf *b, const char *s);
 void sl_buf_printf(sl_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 void sl_buf_free(sl_buf *b);
 
+/* JSON output: a quoted, escaped string; a number with 10 significant
+** digits, or null when not finite. */
+void sl_json_str(sl_buf *b, const char *s);
+void sl_json_num(sl_buf *b, double v);
+
 /* Writes n bytes to path atomically: a temporary file in the same directory
 ** ("path.tmp.PID"), flushed, then renamed over path. On failure nothing is left
 ** at path that was not there before, the temporary is removed, and e says why.

@@ -21,26 +21,11 @@
 
 #include <cmocka.h>
 
+#include "testutil.h"
+
 #include "util.h"
 
 static char dir[256];
-
-static const char *tool(void)
-{
-    const char *t = getenv("SHIFTLAB");
-    return t ? t : "./shiftlab";
-}
-
-static int sh(const char *fmt, ...)
-{
-    char cmd[4096];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(cmd, sizeof cmd, fmt, ap);
-    va_end(ap);
-    int rc = system(cmd);
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
 
 static const char *write_tmp(const char *name, const char *text)
 {
@@ -102,7 +87,7 @@ static void test_kill_during_report(void **st)
                 dup2(fd, 1);
                 dup2(fd, 2);
             }
-            execl(tool(), tool(), "report", scn, "-o", out, "--quiet", (char *)NULL);
+            execl(tu_tool(), tu_tool(), "report", scn, "-o", out, "--quiet", (char *)NULL);
             _exit(127);
         }
         struct timespec ts = {0, delays_ms[i] * 1000000L};
@@ -113,14 +98,14 @@ static void test_kill_during_report(void **st)
         check_index(out);
     }
     /* a rerun over the same directory completes */
-    assert_int_equal(sh("%s report %s -o %s --quiet 2>/dev/null", tool(), scn, out), 0);
+    assert_int_equal(tu_sh("%s report %s -o %s --quiet 2>/dev/null", tu_tool(), scn, out), 0);
     check_index(out);
     char p[600];
     snprintf(p, sizeof p, "%s/index.html", out);
     struct stat sb;
     assert_int_equal(stat(p, &sb), 0);
     /* and leaves no temporaries */
-    assert_int_equal(sh("find %s -name '*.tmp.*' | grep -q .", out), 1);
+    assert_int_equal(tu_sh("find %s -name '*.tmp.*' | grep -q .", out), 1);
 }
 
 static void test_symlink_inside_outdir(void **st)
@@ -136,19 +121,19 @@ static void test_symlink_inside_outdir(void **st)
     char link[600];
     snprintf(link, sizeof link, "%s/cases", out);
     assert_int_equal(symlink(victim, link), 0);
-    assert_int_equal(sh("%s run %s -o %s --quiet 2>/dev/null", tool(), scn, out), 2);
-    assert_int_equal(sh("ls -A %s | grep -q .", victim), 1); /* nothing written there */
+    assert_int_equal(tu_sh("%s run %s -o %s --quiet 2>/dev/null", tu_tool(), scn, out), 2);
+    assert_int_equal(tu_sh("ls -A %s | grep -q .", victim), 1); /* nothing written there */
 }
 
 static void test_names_cannot_escape(void **st)
 {
     (void)st;
     write_tmp("e1.ini", "[shift]\nstart = 3\nduration = 1\n[case.../../x]\nscale.damping = 1\n");
-    assert_int_equal(sh("%s run %s/e1.ini -o %s/esc --quiet 2>/dev/null", tool(), dir, dir), 2);
+    assert_int_equal(tu_sh("%s run %s/e1.ini -o %s/esc --quiet 2>/dev/null", tu_tool(), dir, dir), 2);
     write_tmp("e2.ini", "[shift]\nstart = 3\nduration = 1\n[figure./etc/x]\ntitle = t\n");
-    assert_int_equal(sh("%s run %s/e2.ini -o %s/esc --quiet 2>/dev/null", tool(), dir, dir), 2);
+    assert_int_equal(tu_sh("%s run %s/e2.ini -o %s/esc --quiet 2>/dev/null", tu_tool(), dir, dir), 2);
     write_tmp("e3.ini", "[shift]\nstart = 3\nduration = 1\n[case.a]\nscale.damping = ../1, 2\n");
-    assert_int_equal(sh("%s run %s/e3.ini -o %s/esc --quiet 2>/dev/null", tool(), dir, dir), 2);
+    assert_int_equal(tu_sh("%s run %s/e3.ini -o %s/esc --quiet 2>/dev/null", tu_tool(), dir, dir), 2);
     struct stat sb;
     char p[600];
     snprintf(p, sizeof p, "%s/x", dir);
@@ -160,23 +145,20 @@ static void test_unwritable_output(void **st)
     (void)st;
     const char *scn = write_tmp("u.ini", "[shift]\nstart = 3\nduration = 1\n[sim]\nend = 6\n");
     /* /proc does not take new directories, even for root */
-    assert_int_equal(sh("%s run %s -o /proc/shiftlab_nope --quiet 2>/dev/null", tool(), scn), 2);
-    assert_int_equal(sh("%s run %s -o /dev/null --quiet 2>/dev/null", tool(), scn), 2);
+    assert_int_equal(tu_sh("%s run %s -o /proc/shiftlab_nope --quiet 2>/dev/null", tu_tool(), scn), 2);
+    assert_int_equal(tu_sh("%s run %s -o /dev/null --quiet 2>/dev/null", tu_tool(), scn), 2);
 }
 
 static int setup(void **st)
 {
     (void)st;
-    snprintf(dir, sizeof dir, "/tmp/sl_hard_XXXXXX");
-    return mkdtemp(dir) ? 0 : -1;
+    return tu_mkdtemp(dir, sizeof dir, "sl_hard");
 }
 
 static int teardown(void **st)
 {
     (void)st;
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tu_rmrf(dir);
 }
 
 int main(void)

@@ -18,27 +18,12 @@
 
 #include <cmocka.h>
 
+#include "testutil.h"
+
 #include "imgdiff.h"
 #include "util.h"
 
 static char dir[256];
-
-static const char *tool(void)
-{
-    const char *t = getenv("SHIFTLAB");
-    return t ? t : "./shiftlab";
-}
-
-static int sh(const char *fmt, ...)
-{
-    char cmd[4096];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(cmd, sizeof cmd, fmt, ap);
-    va_end(ap);
-    int rc = system(cmd);
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
 
 static char *slurp(const char *fmt, const char *a)
 {
@@ -96,7 +81,7 @@ static void test_report_contents(void **st)
     fputs(SCN, fp);
     fclose(fp);
     /* the broken case makes the run exit 3, but the report is still written */
-    int rc = sh("SOURCE_DATE_EPOCH=1700000000 %s report %s -o %s/rep --quiet 2>%s/err.txt", tool(),
+    int rc = tu_sh("SOURCE_DATE_EPOCH=1700000000 %s report %s -o %s/rep --quiet 2>%s/err.txt", tu_tool(),
                 p, dir, dir);
     assert_int_equal(rc, 3);
     char *html = slurp("%s/%s", "rep/index.html");
@@ -116,7 +101,7 @@ static void test_single_file(void **st)
     (void)st;
     char p[512];
     snprintf(p, sizeof p, "%s/tiny.ini", dir);
-    sh("%s report %s -o %s/rep1 --single-file --quiet --no-animation 2>/dev/null", tool(), p, dir);
+    tu_sh("%s report %s -o %s/rep1 --single-file --quiet --no-animation 2>/dev/null", tu_tool(), p, dir);
     char *html = slurp("%s/%s", "rep1/index.html");
     assert_non_null(html);
     check_links(html, 1);
@@ -166,7 +151,7 @@ static void test_browser(void **st)
     const char *flags = "--headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
                         "--disable-background-networking --disable-component-update --disable-sync "
                         "--allow-file-access-from-files";
-    int rc = sh("%s %s --user-data-dir=%s/chrome --virtual-time-budget=20000 --dump-dom "
+    int rc = tu_sh("%s %s --user-data-dir=%s/chrome --virtual-time-budget=20000 --dump-dom "
                 "file://%s > %s/dom.html 2>/dev/null",
                 chrome, flags, dir, p, dir);
     assert_int_equal(rc, 0);
@@ -180,7 +165,7 @@ static void test_browser(void **st)
     assert_true(atoi(ni + 13) >= 1);
     free(dom);
     snprintf(p, sizeof p, "%s/rep/index.html", dir);
-    rc = sh("cd %s && %s %s --user-data-dir=%s/chrome --window-size=1280,2000 "
+    rc = tu_sh("cd %s && %s %s --user-data-dir=%s/chrome --window-size=1280,2000 "
             "--screenshot=%s/shot.png file://%s >/dev/null 2>&1",
             dir, chrome, flags, dir, dir, p);
     assert_int_equal(rc, 0);
@@ -202,16 +187,13 @@ static void test_browser(void **st)
 static int setup(void **st)
 {
     (void)st;
-    snprintf(dir, sizeof dir, "/tmp/sl_rep_XXXXXX");
-    return mkdtemp(dir) ? 0 : -1;
+    return tu_mkdtemp(dir, sizeof dir, "sl_rep");
 }
 
 static int teardown(void **st)
 {
     (void)st;
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tu_rmrf(dir);
 }
 
 int main(void)

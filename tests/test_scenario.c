@@ -17,6 +17,8 @@
 
 #include <cmocka.h>
 
+#include "testutil.h"
+
 #include "csv.h"
 #include "scenario.h"
 
@@ -156,23 +158,6 @@ static void test_base_and_cases(void **st)
 
 /* ---- CLI ------------------------------------------------------------------- */
 
-static const char *tool(void)
-{
-    const char *t = getenv("SHIFTLAB");
-    return t ? t : "./shiftlab";
-}
-
-static int sh(const char *fmt, ...)
-{
-    char cmd[2048];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(cmd, sizeof cmd, fmt, ap);
-    va_end(ap);
-    int rc = system(cmd);
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
 static int exists(const char *fmt, const char *a)
 {
     char p[1024];
@@ -186,7 +171,7 @@ static void test_cli_run_contract(void **st)
     (void)st;
     write_tmp("short.ini", "[shift]\nstart = 3\nduration = 1\n[input]\nlaunch_s = 1\n"
                            "[sim]\nend = 6\noutput_dt = 0.002\n");
-    assert_int_equal(sh("%s run %s/short.ini -o %s/out --quiet", tool(), tmpdir, tmpdir), 0);
+    assert_int_equal(tu_sh("%s run %s/short.ini -o %s/out --quiet", tu_tool(), tmpdir, tmpdir), 0);
     assert_true(exists("%s/out/%s", "manifest.json"));
     assert_true(exists("%s/out/%s", "scenario.ini"));
     assert_true(exists("%s/out/%s", "cases/baseline/metrics.json"));
@@ -220,15 +205,15 @@ static void test_cli_run_contract(void **st)
         if (!strstr(m, keys[i])) fail_msg("metric %s missing", keys[i]);
     free(m);
     /* no temporary files left behind */
-    assert_int_equal(sh("ls -R %s/out | grep -q '\\.tmp\\.'", tmpdir), 1);
+    assert_int_equal(tu_sh("ls -R %s/out | grep -q '\\.tmp\\.'", tmpdir), 1);
     /* bad usage and bad input: exit 2 */
-    assert_int_equal(sh("%s run 2>/dev/null", tool()), 2);
-    assert_int_equal(sh("%s frobnicate x 2>/dev/null", tool()), 2);
-    assert_int_equal(sh("%s run %s/short.ini --set shift.duration 2>/dev/null", tool(), tmpdir), 2);
+    assert_int_equal(tu_sh("%s run 2>/dev/null", tu_tool()), 2);
+    assert_int_equal(tu_sh("%s frobnicate x 2>/dev/null", tu_tool()), 2);
+    assert_int_equal(tu_sh("%s run %s/short.ini --set shift.duration 2>/dev/null", tu_tool(), tmpdir), 2);
     write_tmp("afile", "x");
-    assert_int_equal(sh("%s run %s/short.ini -o %s/afile --quiet 2>/dev/null", tool(), tmpdir,
+    assert_int_equal(tu_sh("%s run %s/short.ini -o %s/afile --quiet 2>/dev/null", tu_tool(), tmpdir,
                         tmpdir), 2);
-    assert_int_equal(sh("%s --version | grep -q shiftlab", tool()), 0);
+    assert_int_equal(tu_sh("%s --version | grep -q shiftlab", tu_tool()), 0);
 }
 
 /* One case gets a step budget it cannot meet: exit 3, the message gives the
@@ -240,9 +225,9 @@ static void test_cli_solver_failure(void **st)
                           "[sim]\nend = 6\noutput_dt = 0.01\n[case.good]\nshift.duration = 1\n"
                           "[case.bad]\nsim.max_steps = 20\n");
     char cmd[1024];
-    snprintf(cmd, sizeof cmd, "%s run %s/fail.ini -o %s/fo --quiet 2>%s/fail.err", tool(), tmpdir,
+    snprintf(cmd, sizeof cmd, "%s run %s/fail.ini -o %s/fo --quiet 2>%s/fail.err", tu_tool(), tmpdir,
              tmpdir, tmpdir);
-    assert_int_equal(sh("%s", cmd), 3);
+    assert_int_equal(tu_sh("%s", cmd), 3);
     char p[512];
     snprintf(p, sizeof p, "%s/fail.err", tmpdir);
     sl_err e = {0};
@@ -265,16 +250,13 @@ static void test_cli_solver_failure(void **st)
 static int setup(void **st)
 {
     (void)st;
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/sl_scn_XXXXXX");
-    return mkdtemp(tmpdir) ? 0 : -1;
+    return tu_mkdtemp(tmpdir, sizeof tmpdir, "sl_scn");
 }
 
 static int teardown(void **st)
 {
     (void)st;
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf %s", tmpdir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tu_rmrf(tmpdir);
 }
 
 int main(void)
