@@ -82,7 +82,7 @@ bench: all $(BUILD)/bench_core
 
 # libFuzzer targets (clang): make fuzz FUZZ_SECONDS=600 [FUZZ_TARGETS="scenario csv"]
 FUZZ_SECONDS ?= 60
-FUZZ_TARGETS ?= scenario csv tmpl
+FUZZ_TARGETS ?= scenario netlist csv tmpl
 FUZZ_CC ?= clang
 FUZZ_FLAGS = -g -O1 -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer
 fuzz: deps

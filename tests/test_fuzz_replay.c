@@ -56,9 +56,16 @@ static void test_replay_tmpl(void **st)
     assert_true(replay("tests/fuzz/corpus/tmpl", fuzz_tmpl) > 0);
 }
 
+static void test_replay_netlist(void **st)
+{
+    (void)st;
+    assert_true(replay("tests/fuzz/corpus/netlist", fuzz_netlist) > 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_replay_netlist),
         cmocka_unit_test(test_replay_scenario),
         cmocka_unit_test(test_replay_csv),
         cmocka_unit_test(test_replay_tmpl),

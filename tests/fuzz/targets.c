@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "csv.h"
+#include "netlist.h"
 #include "scenario.h"
 #include "tmpl.h"
 
@@ -59,5 +60,14 @@ int fuzz_tmpl(const uint8_t *d, size_t n)
     tmpl_render_ex("fuzz.html", (const char *)d, n, root, &lim, &out, &e);
     sl_buf_free(&out);
     tmpl_free(&root);
+    return 0;
+}
+
+int fuzz_netlist(const uint8_t *d, size_t n)
+{
+    sl_err e = {0};
+    nl_model *m = nl_parse((const char *)d, n, "fuzz.bg", NULL, NULL, &e);
+    if (m) nl_free(&m);
+    else if (e.msg[0] == 0) abort();
     return 0;
 }

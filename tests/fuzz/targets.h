@@ -11,5 +11,6 @@
 int fuzz_scenario(const uint8_t *d, size_t n);
 int fuzz_csv(const uint8_t *d, size_t n);
 int fuzz_tmpl(const uint8_t *d, size_t n);
+int fuzz_netlist(const uint8_t *d, size_t n);
 
 #endif
