@@ -450,9 +450,11 @@ plot_fig *plot_fig_new(int rows, int cols, int width_px, int height_px, double s
     }
     if (width_px <= 0) width_px = (int)lround(PLOT_DEFAULT_WIDTH * scale);
     if (height_px <= 0) height_px = (int)lround(PLOT_DEFAULT_HEIGHT * scale);
-    if (width_px < 64 || width_px > 16384 || height_px < 64 || height_px > 16384) {
-        sl_seterr(e, SL_EXIT_INPUT, "figure size %dx%d px: each side must be 64..16384", width_px,
-                  height_px);
+    if (width_px < 64 || width_px > 8192 || height_px < 64 || height_px > 8192) {
+        sl_seterr(e, SL_EXIT_INPUT,
+                  "figure size %dx%d px: each side must be 64..8192 (lower --dpi or the "
+                  "figure's size key)",
+                  width_px, height_px);
         return NULL;
     }
     if (!font_map(e)) return NULL;
