@@ -1737,6 +1737,40 @@ static const char *status_class(int status)
     }
 }
 
+/* The template map of one compared signal (every field the pages use). */
+static tmpl_val *signal_map(const cmp_signal *s)
+{
+    tmpl_val *row = tmpl_map();
+    tmpl_set_str(row, "case", s->case_id);
+    tmpl_set_str(row, "name", s->name);
+    tmpl_set_str(row, "status", status_word(s->status));
+    tmpl_set_str(row, "cls", status_class(s->status));
+    set_numstr(row, "moved", s->moved);
+    set_numstr(row, "excursion", s->max_excursion);
+    set_numstr(row, "h", s->half_width);
+    set_numstr(row, "dt", s->time_tol);
+    set_numstr(row, "worst_t", s->worst_t);
+    set_numstr(row, "worst_base", s->worst_base);
+    set_numstr(row, "worst_new", s->worst_new);
+    set_numstr(row, "max_dev", s->max_dev);
+    set_numstr(row, "base_min", s->base_min);
+    set_numstr(row, "base_max", s->base_max);
+    tmpl_set(row, "tol", s->exact ? tmpl_str("exact")
+                                  : tmpl_strf("rel %.3g, abs %.3g", s->rel, s->abs));
+    tmpl_set(row, "outside", tmpl_strf("%zu / %zu", s->n_outside, s->n_points));
+    tmpl_set_bool(row, "has_plot", s->plot != NULL);
+    tmpl_set_str(row, "plot", s->plot ? s->plot : "");
+    char *a = anchor_of("sig", s->case_id, s->name);
+    tmpl_set_str(row, "anchor", a);
+    free(a);
+    char ph[512];
+    signal_phrase(s, ph, sizeof ph);
+    tmpl_set_str(row, "phrase", ph);
+    tmpl_set_bool(row, "missing", s->status == CMP_ONLY_BASE);
+    tmpl_set_bool(row, "exact", s->exact);
+    return row;
+}
+
 static tmpl_val *build_model(const cmp_result *r, const rules *all, const char *css)
 {
     tmpl_val *root = tmpl_map();
@@ -1849,64 +1883,13 @@ static tmpl_val *build_model(const cmp_result *r, const rules *all, const char *
     }
     tmpl_set(root, "cases", cases);
 
-    /* failing signals in detail, all signals in a table */
+    /* failing signals in detail, all signals in a table (a map may sit in one
+    ** list only, so failing ones get a second copy) */
     tmpl_val *fails = tmpl_list(), *sigs = tmpl_list();
     for (size_t i = 0; i < r->nsignals; i++) {
         const cmp_signal *s = &r->signals[i];
-        tmpl_val *row = tmpl_map();
-        tmpl_set_str(row, "case", s->case_id);
-        tmpl_set_str(row, "name", s->name);
-        tmpl_set_str(row, "status", status_word(s->status));
-        tmpl_set_str(row, "cls", status_class(s->status));
-        set_numstr(row, "moved", s->moved);
-        set_numstr(row, "excursion", s->max_excursion);
-        set_numstr(row, "h", s->half_width);
-        set_numstr(row, "dt", s->time_tol);
-        set_numstr(row, "worst_t", s->worst_t);
-        set_numstr(row, "worst_base", s->worst_base);
-        set_numstr(row, "worst_new", s->worst_new);
-        set_numstr(row, "max_dev", s->max_dev);
-        set_numstr(row, "base_min", s->base_min);
-        set_numstr(row, "base_max", s->base_max);
-        tmpl_set(row, "tol", s->exact ? tmpl_str("exact")
-                                      : tmpl_strf("rel %.3g, abs %.3g", s->rel, s->abs));
-        tmpl_set(row, "outside", tmpl_strf("%zu / %zu", s->n_outside, s->n_points));
-        tmpl_set_bool(row, "has_plot", s->plot != NULL);
-        tmpl_set_str(row, "plot", s->plot ? s->plot : "");
-        char *a = anchor_of("sig", s->case_id, s->name);
-        tmpl_set_str(row, "anchor", a);
-        free(a);
-        char ph[512];
-        signal_phrase(s, ph, sizeof ph);
-        tmpl_set_str(row, "phrase", ph);
-        tmpl_set_bool(row, "missing", s->status == CMP_ONLY_BASE);
-        if (s->status == CMP_FAIL || s->status == CMP_ONLY_BASE) {
-            /* the same map twice is not allowed: rebuild a copy for the list */
-            tmpl_val *f = tmpl_map();
-            tmpl_set_str(f, "case", s->case_id);
-            tmpl_set_str(f, "name", s->name);
-            tmpl_set_str(f, "anchor", "");
-            a = anchor_of("sig", s->case_id, s->name);
-            tmpl_set_str(f, "anchor", a);
-            free(a);
-            set_numstr(f, "moved", s->moved);
-            set_numstr(f, "excursion", s->max_excursion);
-            set_numstr(f, "h", s->half_width);
-            set_numstr(f, "dt", s->time_tol);
-            set_numstr(f, "worst_t", s->worst_t);
-            set_numstr(f, "worst_base", s->worst_base);
-            set_numstr(f, "worst_new", s->worst_new);
-            set_numstr(f, "max_dev", s->max_dev);
-            tmpl_set(f, "tol", s->exact ? tmpl_str("exact")
-                                        : tmpl_strf("rel %.3g, abs %.3g", s->rel, s->abs));
-            tmpl_set(f, "outside", tmpl_strf("%zu / %zu", s->n_outside, s->n_points));
-            tmpl_set_bool(f, "has_plot", s->plot != NULL);
-            tmpl_set_str(f, "plot", s->plot ? s->plot : "");
-            tmpl_set_bool(f, "missing", s->status == CMP_ONLY_BASE);
-            tmpl_set_bool(f, "exact", s->exact);
-            tmpl_add(fails, f);
-        }
-        tmpl_add(sigs, row);
+        if (s->status == CMP_FAIL || s->status == CMP_ONLY_BASE) tmpl_add(fails, signal_map(s));
+        tmpl_add(sigs, signal_map(s));
     }
     tmpl_set(root, "failing_signals", fails);
     tmpl_set_bool(root, "has_failing_signals", nsig_diff > 0);
