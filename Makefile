@@ -61,6 +61,7 @@ $(BUILD)/tests/%: tests/%.c $(LIB_A)
 	$(CC) $(ALL_CFLAGS) -Itests -o $@ $< $(LIB_A) $(LIBS) -lcmocka
 
 test: deps
+	@sh scripts/deps.sh test
 	@$(MAKE) --no-print-directory $(BIN) $(TEST_BIN)
 	@BIN=$(BIN) BUILD=$(BUILD) sh scripts/run-tests.sh $(TEST_BIN)
 

@@ -2,6 +2,10 @@
 # Installs the Debian packages shiftlab needs, but only those missing: a fast
 # no-op on a machine that has them. Called by `make all/test/report`.
 set -u
+# `deps.sh test` also tries the packages only the tests use (headless
+# Chromium for the report's browser check, SciPy for the export
+# cross-validation); their tests skip with a message where they are missing.
+mode=${1:-build}
 need=""
 have_pc() { pkg-config --exists "$1" 2>/dev/null; }
 have_file() { [ -e "$1" ]; }
@@ -30,5 +34,15 @@ if [ -n "$need" ]; then
     apt-get update -q >&2 || true
     apt-get install -y -q --no-install-recommends $need >&2 || {
         echo "deps: apt-get install failed for:$need" >&2; exit 1; }
+fi
+if [ "$mode" = test ]; then
+    opt=""
+    [ -x /usr/bin/chromium ] || opt="$opt chromium"
+    /usr/bin/python3 -c 'import scipy' 2>/dev/null || opt="$opt python3-scipy"
+    if [ -n "$opt" ] && [ "$(id -u)" = 0 ]; then
+        echo "deps: installing for the tests:$opt" >&2
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $opt >&2 ||
+            echo "deps: could not install$opt; the tests that need them will skip" >&2
+    fi
 fi
 exit 0
