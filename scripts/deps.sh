@@ -41,6 +41,7 @@ if [ "$mode" = test ]; then
     /usr/bin/python3 -c 'import scipy' 2>/dev/null || opt="$opt python3-scipy"
     if [ -n "$opt" ] && [ "$(id -u)" = 0 ]; then
         echo "deps: installing for the tests:$opt" >&2
+        apt-get update -q >&2 || true
         DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $opt >&2 ||
             echo "deps: could not install$opt; the tests that need them will skip" >&2
     fi
