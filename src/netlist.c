@@ -163,7 +163,10 @@ typedef struct ex {
     nl_model *m;
     const char *s;
     int depth, fail;
+    int nest; /* parentheses and unary signs open: bounded against stack overflow */
 } ex;
+
+#define EX_MAX_NEST 64
 
 static double ex_sum(ex *x);
 
@@ -260,7 +263,24 @@ static double ex_pow(ex *x)
     return v;
 }
 
+static double ex_unary_inner(ex *x);
+
+/* Unary signs and parentheses recurse: refuse pathological nesting (found
+** by fuzzing: 12 000 '(' overflowed the stack). */
 static double ex_unary(ex *x)
+{
+    if (++x->nest > EX_MAX_NEST) {
+        if (!x->fail) err(x->m, "expression nested deeper than %d", EX_MAX_NEST);
+        x->fail = 1;
+        x->nest--;
+        return 0;
+    }
+    double v = ex_unary_inner(x);
+    x->nest--;
+    return v;
+}
+
+static double ex_unary_inner(ex *x)
 {
     ex_ws(x);
     if (*x->s == '-') {
@@ -298,7 +318,7 @@ static double ex_sum(ex *x)
 
 static double eval_text(nl_model *m, const char *text, int depth, int *fail)
 {
-    ex x = {m, text, depth, 0};
+    ex x = {m, text, depth, 0, 0};
     double v = ex_sum(&x);
     ex_ws(&x);
     if (!x.fail && *x.s) {
