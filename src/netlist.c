@@ -62,6 +62,7 @@ typedef struct nl_out {
 } nl_out;
 
 struct nl_model {
+    long ex_work;   /* expression evaluation budget: ${x} may expand many times */
     char *fname;
     bg_graph *g;
     bg_prog *p;
@@ -226,6 +227,14 @@ static double ex_atom(ex *x)
             return 0;
         }
         int f = 0;
+        /* each reference re-evaluates its text: bound the total work, or a
+        ** few chained references blow up exponentially (found by fuzzing) */
+        if (++x->m->ex_work > 100000) {
+            if (!x->fail) err(x->m, "parameter expressions expand too much (more than 100000 "
+                              "references)");
+            x->fail = 1;
+            return 0;
+        }
         double v = eval_text(x->m, t, x->depth + 1, &f);
         if (f) x->fail = 1;
         return v;
