@@ -51,6 +51,8 @@ enum {
     OP_RLAW,     /* v[dst] = s * law(s*v[a]) */
     OP_TFMOD,    /* v[dst] = mod(t,x)^pw * v[a] */
     OP_DSLOT,    /* v[dst] = effort of eliminated inertia slot a */
+    OP_COPY,     /* OP_LIN with one term of coefficient 1: v[dst] = v[a] */
+    OP_SCALE,    /* OP_LIN with one term: v[dst] = c * v[a] */
 };
 
 typedef struct op {
@@ -611,6 +613,13 @@ static int order_eqs(bg_prog *p, eqset *s, sl_err *e)
                 p->lc[p->nl] = s->tc[q->off + k];
                 p->nl++;
             }
+            /* junction copies and constant TFs are most of the program:
+            ** give them loop-free ops (the terms stay for introspection) */
+            if (q->type == OP_LIN && q->n == 1) {
+                o->a = s->tsrc[q->off];
+                o->c = s->tc[q->off];
+                o->type = o->c == 1.0 ? OP_COPY : OP_SCALE;
+            }
             done[i] = 1;
             progress = 1;
         }
@@ -1055,6 +1064,8 @@ static void run_ops(bg_prog *p, double t, const double *x, double *xdot, const d
             unsigned char tn = 0;
             switch (o->type) {
             case OP_LIN:
+            case OP_COPY:
+            case OP_SCALE:
                 for (int k = 0; k < o->n; k++) {
                     val += p->lc[o->off + k] * v[p->lsrc[o->off + k]];
                     tn |= taint[p->lsrc[o->off + k]];
@@ -1080,6 +1091,8 @@ static void run_ops(bg_prog *p, double t, const double *x, double *xdot, const d
             for (int k = 0; k < o->n; k++) val += c[k] * v[src[k]];
             break;
         }
+        case OP_COPY: val = v[o->a]; break;
+        case OP_SCALE: val = o->c * v[o->a]; break;
         case OP_IFLOW: val = o->sgn * p->ifl[o->a]; break;
         case OP_CEFF: val = o->sgn * o->c * x[o->a]; break;
         case OP_SRC: {
@@ -1321,11 +1334,12 @@ void bg_op(const bg_prog *p, int i, bg_opinfo *o)
 {
     const op *x = &p->ops[i];
     static const int map[] = {BG_OP_LIN,    BG_OP_IFLOW,  BG_OP_CEFF,  BG_OP_CLAW,  BG_OP_SRC,
-                              BG_OP_RLIN_E, BG_OP_RLIN_F, BG_OP_RLAW,  BG_OP_TFMOD, BG_OP_DSLOT};
+                              BG_OP_RLIN_E, BG_OP_RLIN_F, BG_OP_RLAW,  BG_OP_TFMOD, BG_OP_DSLOT,
+                              BG_OP_LIN,    BG_OP_LIN};
     memset(o, 0, sizeof *o);
     o->kind = map[x->type];
     o->dst = x->dst;
-    o->a = x->a;
+    o->a = x->type == OP_COPY || x->type == OP_SCALE ? 0 : x->a;
     o->n = x->n;
     o->sgn = x->sgn;
     o->pw = x->pw;
