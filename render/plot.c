@@ -918,6 +918,27 @@ static void axis_ticks(dc *d, double lo, double hi, double len, int horiz, doubl
     }
 }
 
+/* Axis limits from the data extent [d0, d1]: an empty extent becomes [0, 1],
+** a degenerate one is widened around its value, then padded by frac of the
+** span; a finite user limit (lim[0], lim[1]) replaces the padded end. */
+static void axis_range(double d0, double d1, double frac, const double lim[2], double *lo,
+                       double *hi)
+{
+    if (!(d0 <= d1)) {
+        d0 = 0;
+        d1 = 1;
+    }
+    if (d1 - d0 <= 1e-12 * fmax(fabs(d0), fabs(d1))) {
+        double dd = d0 == 0 ? 0.5 : 0.05 * fabs(d0);
+        d0 -= dd;
+        d1 += dd;
+    }
+    double pad = frac * (d1 - d0);
+    *lo = isnan(lim[0]) ? d0 - pad : lim[0];
+    *hi = isnan(lim[1]) ? d1 + pad : lim[1];
+    if (!(*lo < *hi)) *hi = *lo + fmax(1e-9, fabs(*lo) * 0.1);
+}
+
 /* Automatic data limits of the panel; y only over data inside the x limits. */
 static void data_limits(const plot_panel *p, lay *L)
 {
@@ -939,19 +960,7 @@ static void data_limits(const plot_panel *p, lay *L)
         x0 = fmin(x0, p->vl[k].x);
         x1 = fmax(x1, p->vl[k].x);
     }
-    if (!(x0 <= x1)) {
-        x0 = 0;
-        x1 = 1;
-    }
-    if (x1 - x0 <= 1e-12 * fmax(fabs(x0), fabs(x1))) {
-        double dd = x0 == 0 ? 0.5 : 0.05 * fabs(x0);
-        x0 -= dd;
-        x1 += dd;
-    }
-    double px = 0.03 * (x1 - x0);
-    L->xlo = isnan(p->xlim[0]) ? x0 - px : p->xlim[0];
-    L->xhi = isnan(p->xlim[1]) ? x1 + px : p->xlim[1];
-    if (!(L->xlo < L->xhi)) L->xhi = L->xlo + fmax(1e-9, fabs(L->xlo) * 0.1);
+    axis_range(x0, x1, 0.03, p->xlim, &L->xlo, &L->xhi);
 
     for (int pass = 0; pass < 2; pass++) {
         const item *v = pass ? p->bands : p->lines;
@@ -972,19 +981,7 @@ static void data_limits(const plot_panel *p, lay *L)
             }
         }
     }
-    if (!(y0 <= y1)) {
-        y0 = 0;
-        y1 = 1;
-    }
-    if (y1 - y0 <= 1e-12 * fmax(fabs(y0), fabs(y1))) {
-        double dd = y0 == 0 ? 0.5 : 0.05 * fabs(y0);
-        y0 -= dd;
-        y1 += dd;
-    }
-    double py = 0.05 * (y1 - y0);
-    L->ylo = isnan(p->ylim[0]) ? y0 - py : p->ylim[0];
-    L->yhi = isnan(p->ylim[1]) ? y1 + py : p->ylim[1];
-    if (!(L->ylo < L->yhi)) L->yhi = L->ylo + fmax(1e-9, fabs(L->ylo) * 0.1);
+    axis_range(y0, y1, 0.05, p->ylim, &L->ylo, &L->yhi);
     /* data near +-DBL_MAX: keep the spans finite so the mapping stays defined */
     const double big = 4e307;
     if (!isfinite(L->xhi - L->xlo)) {

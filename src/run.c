@@ -230,13 +230,17 @@ int run_case_mem(const sc_case *c, run_metrics *m, void (*row_cb)(void *ctx, con
 
 /* ---- JSON writers -------------------------------------------------------- */
 
+/* "key": number, preceded by ", " unless first. */
+static void json_field(sl_buf *b, const char *key, double v, int first)
+{
+    sl_buf_printf(b, "%s\"%s\": ", first ? "" : ", ", key);
+    sl_json_num(b, v);
+}
+
 static void json_members(sl_buf *b, const double *v)
 {
     sl_buf_puts(b, "{");
-    for (int k = 0; k < 6; k++) {
-        sl_buf_printf(b, "%s\"%s\": ", k ? ", " : "", RUN_MEMBERS[k]);
-        sl_json_num(b, v[k]);
-    }
+    for (int k = 0; k < 6; k++) json_field(b, RUN_MEMBERS[k], v[k], k == 0);
     sl_buf_puts(b, "}");
 }
 
@@ -259,29 +263,20 @@ static void metrics_json(sl_buf *b, const sc_case *c, const run_metrics *m)
         sl_buf_printf(b, ",\n  \"%s\": ", f[i].k);
         sl_json_num(b, f[i].v);
     }
-    sl_buf_puts(b, ",\n  \"phases\": {\"torque_phase_end_s\": ");
-    sl_json_num(b, m->torque_phase_end);
-    sl_buf_puts(b, ", \"torque_phase_s\": ");
-    sl_json_num(b, m->torque_phase_s);
-    sl_buf_puts(b, ", \"inertia_phase_s\": ");
-    sl_json_num(b, m->inertia_phase_s);
-    sl_buf_puts(b, ", \"lockup_s\": ");
-    sl_json_num(b, m->lockup_time);
-    sl_buf_puts(b, "},\n  \"energy\": {\"motor_work_J\": ");
-    sl_json_num(b, m->W_motor);
-    sl_buf_puts(b, ", \"load_work_J\": ");
-    sl_json_num(b, m->W_load);
-    sl_buf_puts(b, ", \"stored_change_J\": ");
-    sl_json_num(b, m->dE_stored);
+    sl_buf_puts(b, ",\n  \"phases\": {");
+    json_field(b, "torque_phase_end_s", m->torque_phase_end, 1);
+    json_field(b, "torque_phase_s", m->torque_phase_s, 0);
+    json_field(b, "inertia_phase_s", m->inertia_phase_s, 0);
+    json_field(b, "lockup_s", m->lockup_time, 0);
+    sl_buf_puts(b, "},\n  \"energy\": {");
+    json_field(b, "motor_work_J", m->W_motor, 1);
+    json_field(b, "load_work_J", m->W_load, 0);
+    json_field(b, "stored_change_J", m->dE_stored, 0);
     sl_buf_puts(b, ", \"dissipated_J\": {");
-    for (int i = 0; i < m->ndiss; i++) {
-        sl_buf_printf(b, "%s\"%s\": ", i ? ", " : "", m->diss_name[i]);
-        sl_json_num(b, m->diss[i]);
-    }
-    sl_buf_puts(b, "}, \"residual_J\": ");
-    sl_json_num(b, m->residual);
-    sl_buf_puts(b, ", \"residual_pct\": ");
-    sl_json_num(b, m->residual_pct);
+    for (int i = 0; i < m->ndiss; i++) json_field(b, m->diss_name[i], m->diss[i], i == 0);
+    sl_buf_puts(b, "}");
+    json_field(b, "residual_J", m->residual, 0);
+    json_field(b, "residual_pct", m->residual_pct, 0);
     sl_buf_printf(b, "},\n  \"states\": %d,\n  \"solver\": {\"steps\": %ld, \"rhs_evals\": %ld, "
                   "\"jac_evals\": %ld, \"root_events\": %ld, \"restarts\": %ld, \"wall_ms\": ",
                   m->nstates, m->st.steps, m->st.rhs_evals, m->st.jac_evals, m->st.root_events,
