@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "cli.h"
+#include "rundir.h"
 #include "anim_run.h"
 #include "compare.h"
 #include "figures.h"
@@ -154,7 +155,7 @@ static void transmission(const cli_args *a, const scenario *s, const run_case_re
         free(sp);
         for (int c = 0; c < s->ncases; c++) {
             if (!res[c].ok) continue;
-            char *tp = sl_aprintf("%s/cases/%s/trajectory.csv", out, s->cases[c].id);
+            char *tp = rd_trajectory_path(out, s->cases[c].id);
             char *pp = sl_aprintf("%s/transmission/poses.png", out);
             sl_err pe = {0};
             if (trscene_sheet(s->trans, tp, pp, &pe) != 0 && !a->quiet)
@@ -286,7 +287,7 @@ int cli_report(cli_args *a)
         return code;
     }
     run_case_result *res = sl_calloc((size_t)s->ncases, sizeof *res);
-    run_opts o = {out, a->jobs, a->quiet, a->cmdline};
+    run_opts o = {out, a->jobs, a->quiet, a->cmdline, 1};
     int run_code = run_scenario(s, &o, res, &e);
     if (run_code != SL_EXIT_OK) /* go on: the report shows the failed cases flagged */
         fprintf(stderr, "shiftlab: %s\n", e.msg);

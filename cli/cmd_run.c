@@ -53,7 +53,7 @@ int cli_run(cli_args *a)
         return SL_EXIT_INPUT;
     }
     run_case_result *res = sl_calloc((size_t)s->ncases, sizeof *res);
-    run_opts o = {out, a->jobs, a->quiet, a->cmdline};
+    run_opts o = {out, a->jobs, a->quiet, a->cmdline, 0};
     int code = run_scenario(s, &o, res, &e);
     if (code != SL_EXIT_OK) {
         fprintf(stderr, "shiftlab: %s\n", e.msg);

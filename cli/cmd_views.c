@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "rundir.h"
 #include "scenario.h"
 #include "trans_scene.h"
 #include "anim_run.h"
@@ -48,7 +49,7 @@ static int animate_trans(cli_args *a)
     }
     int code = SL_EXIT_OK;
     if (sl_mkdirs_in(a->pos[0], "animation", &e) == 0) {
-        char *tp = sl_aprintf("%s/cases/%s/trajectory.csv", a->pos[0], s->cases[ci].id);
+        char *tp = rd_trajectory_path(a->pos[0], s->cases[ci].id);
         char *pp = sl_aprintf("%s/animation/poses.png", a->pos[0]);
         if (trscene_sheet(s->trans, tp, pp, &e) == 0) {
             if (!a->quiet)

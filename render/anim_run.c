@@ -247,7 +247,7 @@ static int read_track(const char *path, track_buf *tb, sl_err *e)
                                     "clutch_slip_rad_s", "clutch_torque_Nm"};
     memset(tb, 0, sizeof *tb);
     sl_table t;
-    if (sl_table_read(path, &t, e) != 0) return -1;
+    if (rd_table_read(path, &t, e) != 0) return -1;
     int idx[C_N];
     for (int c = 0; c < C_N; c++) idx[c] = sl_table_col(&t, cols[c]);
     for (int c = 0; c < C_N; c++)
@@ -728,7 +728,7 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
         return ANIM_ERR_ARG;
     }
 
-    char *traj = rd_case_file(run_dir, cid, "trajectory.csv");
+    char *traj = rd_trajectory_path(run_dir, cid);
     char *case_ini = rd_case_file(run_dir, cid, "scenario.ini");
     char *run_ini = rd_dir_file(run_dir, "scenario.ini");
     char *outdir = o->outdir ? sl_strdup(o->outdir) : sl_path_join(run_dir, "animation");

@@ -379,8 +379,8 @@ static int compare_case(cmp_result *r, const char *base_dir, const char *new_dir
                         const rules *low, const rules *high, const cmp_opts *o, int *nplots,
                         sl_err *e)
 {
-    char *bt = rd_case_file(base_dir, id, "trajectory.csv");
-    char *nt = rd_case_file(new_dir, id, "trajectory.csv");
+    char *bt = rd_trajectory_path(base_dir, id);
+    char *nt = rd_trajectory_path(new_dir, id);
     char *bm = rd_case_file(base_dir, id, "metrics.json");
     char *nm = rd_case_file(new_dir, id, "metrics.json");
     char *ns = rd_case_file(new_dir, id, "scenario.ini");

@@ -322,8 +322,8 @@ int cmp_curves(cmp_result *r, const char *case_id, const char *bpath, const char
 {
     sl_table B = {0}, N = {0};
     int rc = -1;
-    if (sl_table_read(bpath, &B, e) != 0) goto out;
-    if (sl_table_read(npath, &N, e) != 0) goto out;
+    if (rd_table_read(bpath, &B, e) != 0) goto out;
+    if (rd_table_read(npath, &N, e) != 0) goto out;
     int btc = time_col(&B), ntc = time_col(&N);
     if (check_time(&B, btc, bpath, e) != 0 || check_time(&N, ntc, npath, e) != 0) goto out;
 

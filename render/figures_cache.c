@@ -190,14 +190,14 @@ static int parse_traj(const char *path, const char *text, size_t len, centry *ce
 static void load_entry(cache *c, int ci)
 {
     centry *ce = &c->ent[ci];
-    char *path = rd_case_file(c->run_dir, c->s->cases[ci].id, "trajectory.csv");
+    char *path = rd_trajectory_path(c->run_dir, c->s->cases[ci].id);
     if (!path) {
         snprintf(ce->why, sizeof ce->why, "bad case name '%s'", c->s->cases[ci].id);
         return;
     }
     sl_err e = {0};
     size_t len = 0;
-    char *text = sl_read_file(path, SL_TABLE_MAX_FILE, &len, &e);
+    char *text = rd_read_text(path, SL_TABLE_MAX_FILE, &len, &e);
     if (!text)
         fig_copy_str(ce->why, sizeof ce->why, e.msg);
     else if (parse_traj(path, text, len, ce) == 0)

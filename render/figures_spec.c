@@ -20,6 +20,7 @@
 
 #include "csv.h"
 #include "gearbox.h"
+#include "gz.h"
 #include "netrun.h"
 #include "plot.h"
 #include "rundir.h"
@@ -77,14 +78,22 @@ static char **nl_cols; /* the netlist's, when fig_cols points here */
 static char **header_columns(const char *run_dir, const scenario *s, int *n)
 {
     for (int i = 0; run_dir && i < s->ncases; i++) {
-        char *p = sl_aprintf("%s/cases/%s/trajectory.csv", run_dir, s->cases[i].id);
-        struct stat sb;
-        FILE *fp = stat(p, &sb) == 0 && S_ISREG(sb.st_mode) ? fopen(p, "rb") : NULL;
-        free(p);
-        if (!fp) continue;
+        char *p = rd_trajectory_path(run_dir, s->cases[i].id);
         char line[16384];
-        char *ok = fgets(line, sizeof line, fp);
-        fclose(fp);
+        char *ok = NULL;
+        if (p && sl_gz_name(p)) { /* a report's compressed copy: its first line */
+            sl_err ge = {0};
+            char *text = rd_read_text(p, SL_TABLE_MAX_FILE, NULL, &ge);
+            if (text) snprintf(line, sizeof line, "%s", text);
+            ok = text ? line : NULL;
+            free(text);
+        } else if (p) {
+            struct stat sb;
+            FILE *fp = stat(p, &sb) == 0 && S_ISREG(sb.st_mode) ? fopen(p, "rb") : NULL;
+            ok = fp ? fgets(line, sizeof line, fp) : NULL;
+            if (fp) fclose(fp);
+        }
+        free(p);
         if (!ok || !strchr(line, '\n')) continue;
         /* our writers' headers: plain names separated by commas */
         line[strcspn(line, "\r\n")] = 0;

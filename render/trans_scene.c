@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "csv.h"
+#include "rundir.h"
 
 static const double PAL[10][3] = {{0.00, 0.45, 0.70}, {0.84, 0.37, 0.00}, {0.00, 0.62, 0.45},
                                   {0.80, 0.47, 0.65}, {0.90, 0.62, 0.00}, {0.34, 0.71, 0.91},
@@ -178,7 +179,7 @@ static cairo_status_t to_buf(void *closure, const unsigned char *data, unsigned 
 int trscene_sheet(const tr_desc *t, const char *traj, const char *png_path, sl_err *e)
 {
     sl_table T;
-    if (sl_table_read(traj, &T, e) != 0) return -1;
+    if (rd_table_read(traj, &T, e) != 0) return -1;
     int rc = -1;
     int csh[TR_MAX_SHAFTS], cpl[TR_MAX_SETS][2], cmode[TR_MAX_ELEMS];
     char nm[128];

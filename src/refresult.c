@@ -22,7 +22,7 @@ static int ends_with(const char *s, const char *suf)
 int ref_read(const char *path, sl_table *t, sl_err *e)
 {
     if (ends_with(path, ".mat") || ends_with(path, ".MAT")) return mat_read_dsres(path, t, NULL, e);
-    return sl_table_read(path, t, e);
+    return rd_table_read(path, t, e); /* a report's trajectory.csv.gz too */
 }
 
 static int time_col(const sl_table *t)
@@ -155,7 +155,7 @@ static char *run_trajectory(const char *run, const char *case_id, char **case_ou
         sl_seterr(e, SL_EXIT_INPUT, "%s: case %s failed in the run: %s", run, rd.cases[k].id,
                   rd.cases[k].error);
     } else if (k >= 0) {
-        p = rd_case_file(run, rd.cases[k].id, "trajectory.csv");
+        p = rd_trajectory_path(run, rd.cases[k].id);
         *case_out = sl_strdup(rd.cases[k].id);
     }
     rd_close(&rd);

@@ -3,6 +3,7 @@
 ** contract (design.md section 3). See run.h.
 */
 #include "run.h"
+#include "gz.h"
 #include "matfile.h"
 
 #include "netrun.h"
@@ -419,11 +420,85 @@ typedef struct job {
     run_case_result *res;
     pthread_mutex_t mu;
     int next, done;
+    /* compact runs: same_as[i] is the earlier case with case i's resolved
+    ** parameters (or -1), order[] runs those first, finished[] and cv let
+    ** a repeated case wait for its original */
+    int *same_as, *order, *finished;
+    pthread_cond_t cv;
 } job;
 
 /* Every file a case directory can hold (gearbox and netlist cases). */
 static const char *const CASE_FILES[] = {"trajectory.csv", "metrics.json", "scenario.ini",
-                                         "events.csv", "trajectory.mat", NULL};
+                                         "events.csv", "trajectory.mat", "trajectory.csv.gz",
+                                         NULL};
+
+/* The finished case's trajectory.csv as trajectory.csv.gz (compact), or the
+** stale .gz of an earlier report removed (plain run): only one of the two
+** may stay, readers take the .csv first. */
+static int finish_trajectory(const run_opts *o, const char *dir, sl_err *e)
+{
+    char *cp = sl_aprintf("%s/trajectory.csv", dir), *gp = sl_aprintf("%s/trajectory.csv.gz", dir);
+    int rc = 0;
+    if (o->compact) {
+        size_t n = 0;
+        char *text = sl_read_file(cp, SL_TABLE_MAX_FILE, &n, e);
+        rc = text ? sl_gz_write(gp, text, n, SL_GZ_LEVEL, e) : -1;
+        free(text);
+        if (rc == 0) rc = sl_remove_output(cp, e);
+    } else {
+        rc = sl_remove_output(gp, e);
+    }
+    free(cp);
+    free(gp);
+    return rc;
+}
+
+/* A case with the resolved parameters of an earlier one (compact runs):
+** waits for that case; when it succeeded, this one shares its metrics and
+** trajectory (metrics.json and scenario.ini are its own, no trajectory
+** file). Returns 1 when done so, 0 when the case must run by itself. */
+static int repeat_case(job *J, int i, const char *dir, sl_err *e)
+{
+    int src = J->same_as[i];
+    pthread_mutex_lock(&J->mu);
+    while (!J->finished[src]) pthread_cond_wait(&J->cv, &J->mu);
+    int ok = J->res[src].ok;
+    pthread_mutex_unlock(&J->mu);
+    if (!ok) return 0;
+    const sc_case *c = &J->s->cases[i];
+    run_case_result *r = &J->res[i];
+    r->m = J->res[src].m;
+    r->dup_of = src + 1;
+    int rc = 0;
+    for (int k = 0; rc == 0 && CASE_FILES[k]; k++) {
+        if (!strcmp(CASE_FILES[k], "metrics.json") || !strcmp(CASE_FILES[k], "scenario.ini"))
+            continue;
+        char *p = sl_aprintf("%s/%s", dir, CASE_FILES[k]);
+        rc = sl_remove_output(p, e);
+        free(p);
+    }
+    sl_buf b = {0};
+    if (rc == 0) {
+        run_metrics_json(&b, c, &r->m);
+        char *p = sl_aprintf("%s/metrics.json", dir);
+        rc = sl_write_file_atomic(p, b.data, b.len, e);
+        free(p);
+        sl_buf_free(&b);
+    }
+    if (rc == 0) {
+        sc_case_ini(c, &b);
+        char *p = sl_aprintf("%s/scenario.ini", dir);
+        rc = sl_write_file_atomic(p, b.data, b.len, e);
+        free(p);
+        sl_buf_free(&b);
+    }
+    if (rc != 0) {
+        r->dup_of = 0;
+        return -1;
+    }
+    r->ok = 1;
+    return 1;
+}
 
 /* sim.formats = csv, mat: DIR/cases/CASE/trajectory.mat from the finished
 ** trajectory.csv (so gearbox and netlist cases get the same columns). */
@@ -458,6 +533,14 @@ static void exec_case(job *J, int i)
     int mrc = sl_mkdirs_in(J->o->outdir, rel, &e);
     free(rel);
     if (mrc != 0) goto fail;
+    if (J->same_as && J->same_as[i] >= 0) {
+        int rrc = repeat_case(J, i, dir, &e);
+        if (rrc < 0) goto fail;
+        if (rrc == 1) {
+            free(dir);
+            return;
+        }
+    }
     char *nlp = netrun_netlist_path(J->s);
     if (nlp) {
         /* a netlist model: its own columns and metrics */
@@ -465,6 +548,7 @@ static void exec_case(job *J, int i)
         free(nlp);
         if (nrc != 0) goto fail;
         if (write_mat(J->s, dir, &e) != 0) goto fail;
+        if (finish_trajectory(J->o, dir, &e) != 0) goto fail;
         r->ok = 1;
         r->netlist = 1;
         free(dir);
@@ -477,6 +561,7 @@ static void exec_case(job *J, int i)
         r->m.st = tr->st_solver;
         free(tr);
         if (trc != 0) goto fail;
+        if (finish_trajectory(J->o, dir, &e) != 0) goto fail;
         r->ok = 1;
         r->netlist = 1;
         free(dir);
@@ -505,6 +590,7 @@ static void exec_case(job *J, int i)
     sl_buf_free(&b);
     if (wrc != 0) goto fail;
     if (write_mat(J->s, dir, &e) != 0) goto fail;
+    if (finish_trajectory(J->o, dir, &e) != 0) goto fail;
     r->ok = 1;
     free(path);
     free(dir);
@@ -531,11 +617,16 @@ static void *worker(void *arg)
     for (;;) {
         pthread_mutex_lock(&J->mu);
         int i = J->next < J->s->ncases ? J->next++ : -1;
+        if (i >= 0 && J->order) i = J->order[i];
         pthread_mutex_unlock(&J->mu);
         if (i < 0) break;
         exec_case(J, i);
         pthread_mutex_lock(&J->mu);
         J->done++;
+        if (J->finished) {
+            J->finished[i] = 1;
+            pthread_cond_broadcast(&J->cv);
+        }
         if (!J->o->quiet) {
             const run_case_result *r = &J->res[i];
             if (isatty(2) && r->ok) {
@@ -545,6 +636,10 @@ static void *worker(void *arg)
                         "##############################", w - f, "", J->done, n,
                         J->s->cases[i].id);
                 if (J->done == n) fputc('\n', stderr);
+            } else if (r->ok && r->dup_of) {
+                fprintf(stderr, "[%d/%d] case %s: the parameters of case %s, not run again\n",
+                        J->done, J->s->ncases, J->s->cases[i].id,
+                        J->s->cases[r->dup_of - 1].id);
             } else if (r->ok) {
                 fprintf(stderr, "[%d/%d] case %s: %ld steps, %.1f ms\n", J->done, J->s->ncases,
                         J->s->cases[i].id, r->m.st.steps, r->m.st.wall_ms);
@@ -609,13 +704,19 @@ static void manifest_json(sl_buf *b, const scenario *s, const run_opts *o,
             sl_buf_puts(b, ": ");
             sl_json_str(b, c->over_val[k]);
         }
-        sl_buf_puts(b, "}, \"files\": ");
+        sl_buf_puts(b, "}");
+        /* compact: the trajectory file, maybe another case's */
+        const char *tid = res[i].dup_of ? s->cases[res[i].dup_of - 1].id : c->id;
+        const char *tname = o->compact ? "trajectory.csv.gz" : "trajectory.csv";
+        if (res[i].ok && o->compact)
+            sl_buf_printf(b, ", \"trajectory\": \"cases/%s/%s\"", tid, tname);
+        sl_buf_puts(b, ", \"files\": ");
         if (res[i].ok && res[i].netlist)
-            sl_buf_printf(b, "[\"cases/%s/trajectory.csv\", \"cases/%s/metrics.json\", "
-                          "\"cases/%s/events.csv\"]", c->id, c->id, c->id);
+            sl_buf_printf(b, "[\"cases/%s/%s\", \"cases/%s/metrics.json\", "
+                          "\"cases/%s/events.csv\"]", tid, tname, c->id, c->id);
         else if (res[i].ok)
-            sl_buf_printf(b, "[\"cases/%s/trajectory.csv\", \"cases/%s/metrics.json\", "
-                          "\"cases/%s/scenario.ini\"%s%s%s]", c->id, c->id, c->id,
+            sl_buf_printf(b, "[\"cases/%s/%s\", \"cases/%s/metrics.json\", "
+                          "\"cases/%s/scenario.ini\"%s%s%s]", tid, tname, c->id, c->id,
                           sc_formats(s) & SC_FMT_MAT ? ", \"cases/" : "",
                           sc_formats(s) & SC_FMT_MAT ? c->id : "",
                           sc_formats(s) & SC_FMT_MAT ? "/trajectory.mat\"" : "");
@@ -624,6 +725,40 @@ static void manifest_json(sl_buf *b, const scenario *s, const run_opts *o,
         sl_buf_printf(b, "}%s\n", i + 1 < s->ncases ? "," : "");
     }
     sl_buf_puts(b, "  ]\n}\n");
+}
+
+/* Compact runs of the built-in gearbox (not a netlist, a transmission or
+** MAT output): cases whose resolved parameters (the case's scenario.ini
+** after its title line) equal an earlier case's share its run. Fills
+** J->same_as, J->order (first every case that runs, then the repeats) and
+** J->finished. */
+static void repeats(job *J)
+{
+    const scenario *s = J->s;
+    char *nlp = netrun_netlist_path(s);
+    int netlist = nlp != NULL;
+    free(nlp);
+    if (netlist || s->trans || (sc_formats(s) & SC_FMT_MAT) || s->ncases < 2) return;
+    int n = s->ncases;
+    sl_buf *ini = sl_calloc((size_t)n, sizeof *ini);
+    J->same_as = sl_calloc((size_t)n, sizeof *J->same_as);
+    J->order = sl_calloc((size_t)n, sizeof *J->order);
+    J->finished = sl_calloc((size_t)n, sizeof *J->finished);
+    int k = 0;
+    for (int i = 0; i < n; i++) {
+        sc_case_ini(&s->cases[i], &ini[i]);
+        J->same_as[i] = -1;
+        const char *a = ini[i].data ? strchr(ini[i].data, '\n') : NULL;
+        for (int j = 0; a && j < i && J->same_as[i] < 0; j++) {
+            const char *b = J->same_as[j] < 0 && ini[j].data ? strchr(ini[j].data, '\n') : NULL;
+            if (b && strcmp(a, b) == 0) J->same_as[i] = j;
+        }
+        if (J->same_as[i] < 0) J->order[k++] = i;
+    }
+    for (int i = 0; i < n; i++)
+        if (J->same_as[i] >= 0) J->order[k++] = i;
+    for (int i = 0; i < n; i++) sl_buf_free(&ini[i]);
+    free(ini);
 }
 
 int run_scenario(const scenario *s, const run_opts *o, run_case_result *res, sl_err *e)
@@ -638,7 +773,9 @@ int run_scenario(const scenario *s, const run_opts *o, run_case_result *res, sl_
         free(mp);
         if (urc != 0) return sl_exit_code(e);
     }
-    job J = {s, o, res, PTHREAD_MUTEX_INITIALIZER, 0, 0};
+    job J = {s, o, res, PTHREAD_MUTEX_INITIALIZER, 0, 0, NULL, NULL, NULL,
+             PTHREAD_COND_INITIALIZER};
+    if (o->compact) repeats(&J);
     int nt = o->jobs < 1 ? 1 : o->jobs;
     if (nt > s->ncases) nt = s->ncases;
     if (nt <= 1) {
@@ -664,6 +801,9 @@ int run_scenario(const scenario *s, const run_opts *o, run_case_result *res, sl_
     int rc = sl_write_file_atomic(mp, b.data, b.len, e);
     free(mp);
     sl_buf_free(&b);
+    free(J.same_as);
+    free(J.order);
+    free(J.finished);
     if (rc != 0) return sl_exit_code(e);
     int worst = 0, first = -1;
     for (int i = 0; i < s->ncases; i++)

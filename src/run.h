@@ -33,6 +33,8 @@ typedef struct run_case_result {
     int code;               /* SL_EXIT_* on failure */
     char error[1200];
     run_metrics m;
+    int dup_of;             /* compact: 1 + the index of the earlier case with the same
+                               resolved parameters whose results this one shares; 0 none */
 } run_case_result;
 
 typedef struct run_opts {
@@ -40,6 +42,9 @@ typedef struct run_opts {
     int jobs;
     int quiet;
     const char *cmdline;
+    int compact;            /* a report: trajectories as trajectory.csv.gz, and a gearbox
+                               case whose resolved parameters equal an earlier case's is
+                               not run again (its manifest entry names that trajectory) */
 } run_opts;
 
 /* Runs every case; results[] has s->ncases entries (caller allocates).

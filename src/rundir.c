@@ -3,6 +3,8 @@
 */
 #include "rundir.h"
 
+#include "gz.h"
+
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -134,10 +136,79 @@ scenario *rd_scenario(const char *dir, sl_err *e)
     return s;
 }
 
+static int is_file(const char *p)
+{
+    struct stat st;
+    return p && stat(p, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+/* The manifest's "trajectory" of case id, checked to be
+** cases/SAFE/trajectory.csv[.gz]; heap path below dir or NULL. */
+static char *manifest_trajectory(const char *dir, const char *id)
+{
+    char *mp = sl_path_join(dir, "manifest.json");
+    sl_err e = {0};
+    json *m = mp ? json_read(mp, &e) : NULL;
+    free(mp);
+    const json *cases = m ? json_get(m, "cases") : NULL;
+    char *out = NULL;
+    for (size_t i = 0; cases && cases->type == JSON_ARR && i < cases->n && !out; i++) {
+        const char *cid = json_get_str(cases->vals[i], "id");
+        const char *tr = json_get_str(cases->vals[i], "trajectory");
+        if (!cid || !tr || strcmp(cid, id) != 0 || strncmp(tr, "cases/", 6) != 0) continue;
+        const char *name = tr + 6, *slash = strchr(name, '/');
+        if (!slash || (size_t)(slash - name) >= 256) continue;
+        char other[256];
+        memcpy(other, name, (size_t)(slash - name));
+        other[slash - name] = 0;
+        if (!sl_safe_name(other) || (strcmp(slash, "/trajectory.csv") != 0 &&
+                                     strcmp(slash, "/trajectory.csv.gz") != 0))
+            continue;
+        out = sl_path_join(dir, tr);
+    }
+    json_free(&m);
+    return out;
+}
+
+char *rd_trajectory_path(const char *dir, const char *id)
+{
+    char *csv = rd_case_file(dir, id, "trajectory.csv");
+    if (!csv || is_file(csv)) return csv;
+    char *p = manifest_trajectory(dir, id);
+    if (p) {
+        free(csv);
+        return p;
+    }
+    char *gz = rd_case_file(dir, id, "trajectory.csv.gz");
+    if (is_file(gz)) {
+        free(csv);
+        return gz;
+    }
+    free(gz);
+    return csv;
+}
+
+char *rd_read_text(const char *path, size_t max_bytes, size_t *len, sl_err *e)
+{
+    return sl_gz_name(path) ? sl_gz_read(path, max_bytes, len, e)
+                            : sl_read_file(path, max_bytes, len, e);
+}
+
+int rd_table_read(const char *path, sl_table *t, sl_err *e)
+{
+    size_t len = 0;
+    memset(t, 0, sizeof *t);
+    char *text = rd_read_text(path, SL_TABLE_MAX_FILE, &len, e);
+    if (!text) return -1;
+    int rc = sl_table_parse(text, len, path, t, e);
+    free(text);
+    return rc;
+}
+
 int rd_trajectory(const char *dir, const char *id, sl_table *t, sl_err *e)
 {
-    char *path = rd_case_file(dir, id, "trajectory.csv");
-    int rc = path ? sl_table_read(path, t, e)
+    char *path = rd_trajectory_path(dir, id);
+    int rc = path ? rd_table_read(path, t, e)
                   : sl_seterr(e, SL_EXIT_INPUT, "%s: bad case name '%s'", dir, id);
     free(path);
     return rc;

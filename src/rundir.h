@@ -6,7 +6,12 @@
 **                                  case: id, group, status "ok" | "failed",
 **                                  error and exit_code when failed
 **   DIR/scenario.ini               the resolved scenario (bases and --set)
-**   DIR/cases/ID/trajectory.csv    uniform output grid, GB_COLUMNS
+**   DIR/cases/ID/trajectory.csv    uniform output grid, GB_COLUMNS; a report
+**                                  writes trajectory.csv.gz instead (the
+**                                  same text, gzip), and a case whose
+**                                  resolved parameters equal an earlier
+**                                  case's has none: its manifest entry's
+**                                  "trajectory" names that case's file
 **   DIR/cases/ID/metrics.json      shift metrics, energy ledger, solver stats
 **   DIR/cases/ID/scenario.ini      the case's resolved parameters
 **
@@ -58,7 +63,19 @@ char *rd_case_file(const char *dir, const char *id, const char *file);
 
 /* DIR/scenario.ini, loaded (no overrides). NULL with e when absent or bad. */
 scenario *rd_scenario(const char *dir, sl_err *e);
-/* DIR/cases/ID/trajectory.csv into *t (sl_table_read's contract). */
+/* The file holding case id's trajectory (caller frees): DIR/cases/ID/
+** trajectory.csv when it exists, else the manifest entry's "trajectory"
+** (cases/OTHER/trajectory.csv[.gz], nothing else is accepted), else
+** DIR/cases/ID/trajectory.csv.gz when it exists, else the .csv path (so a
+** reader's error names the file a run writes). NULL for an unsafe id. */
+char *rd_trajectory_path(const char *dir, const char *id);
+/* Reads a trajectory file as text: a name ending in .gz is inflated
+** (gz.h), anything else read as it is (sl_read_file's contract; max_bytes
+** caps the text). */
+char *rd_read_text(const char *path, size_t max_bytes, size_t *len, sl_err *e);
+/* rd_read_text + sl_table_parse (sl_table_read's contract, either format). */
+int rd_table_read(const char *path, sl_table *t, sl_err *e);
+/* The case's trajectory (rd_trajectory_path) into *t (rd_table_read). */
 int rd_trajectory(const char *dir, const char *id, sl_table *t, sl_err *e);
 /* DIR/cases/ID/metrics.json, parsed (must be an object). NULL with e. */
 json *rd_metrics(const char *dir, const char *id, sl_err *e);

@@ -260,6 +260,7 @@ static void test_special_file_matrix(void **st)
         "cases", "cases/baseline", "figures", "animation", "animation/frames", "model",
         "baseline_diff", "baseline_diff/curves", "baseline_diff/figures",
         "manifest.json", "scenario.ini", "index.html", "cases/baseline/trajectory.csv",
+        "cases/baseline/trajectory.csv.gz",
         "cases/baseline/metrics.json", "cases/baseline/scenario.ini", "figures/f1.png",
         "figures/f1.svg", "animation/gearset.webp", "animation/gearset.mp4",
         "animation/gearset.gif", "animation/poster.png", "model/bondgraph.dot",

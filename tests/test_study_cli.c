@@ -239,7 +239,7 @@ static void test_report_robustness_section(void **state)
         assert_memory_equal(sig, "\x89PNG\r\n\x1a\n", 8);
     }
     /* the nominal case is run and reported as usual beside the study */
-    snprintf(p, sizeof p, "%s/rep/cases/baseline/trajectory.csv", tmp);
+    snprintf(p, sizeof p, "%s/rep/cases/baseline/trajectory.csv.gz", tmp); /* a report's */
     assert_int_equal(access(p, R_OK), 0);
 }
 
