@@ -124,7 +124,7 @@ static const char *RESOLVE_FS_MS = /* after "#version" and "#define NSAMPLES n" 
     "  ivec2 q = ivec2(int(gl_FragCoord.x), sz.y - 1 - int(gl_FragCoord.y));\n"
     "  vec4 c = vec4(0.0);\n"
     "  for (int i = 0; i < NSAMPLES; i++) c += texelFetch(uTex, q, i);\n"
-    "  c *= 1.0 / float(NSAMPLES);\n"
+    "  c *= 1.0 / float(NSAMPLES); c.a = 1.0;\n"
     "  frag = uSwizzle != 0 ? c.bgra : c; }\n";
 
 static const char *RESOLVE_FS_1 =
@@ -132,7 +132,7 @@ static const char *RESOLVE_FS_1 =
     "uniform sampler2D uTex; uniform int uSwizzle; out vec4 frag;\n"
     "void main(){ ivec2 sz = textureSize(uTex, 0);\n"
     "  ivec2 q = ivec2(int(gl_FragCoord.x), sz.y - 1 - int(gl_FragCoord.y));\n"
-    "  vec4 c = texelFetch(uTex, q, 0);\n"
+    "  vec4 c = texelFetch(uTex, q, 0); c.a = 1.0;\n"
     "  frag = uSwizzle != 0 ? c.bgra : c; }\n";
 
 static int make_fbos(glr_ctx *c, sl_err *e)

@@ -637,11 +637,9 @@ int scene_draw(scene *s, const scene_camera *cam, const gear_angles *a, int w, i
     glDisable(GL_BLEND);
     glDisable(GL_CULL_FACE);
     glBindVertexArray(0);
-    /* keep alpha opaque everywhere so read-back pixels are not premultiplied oddly */
-    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
-    glClearColor(0, 0, 0, 1);
-    glClear(GL_COLOR_BUFFER_BIT);
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    /* the translucent plate leaves alpha below 1 in the samples: glr_read's
+    ** resolve writes opaque pixels (a colour-masked clear here was a full
+    ** pass over every sample, ~2 ms of a 1280x720 frame on llvmpipe) */
     GLenum err = glGetError();
     if (err != GL_NO_ERROR)
         return sl_seterr(e, SL_ERR_UNAVAILABLE, "scene: GL error 0x%x while drawing", err),
