@@ -4,8 +4,8 @@
 ** pipeline wrote) into memory, then encodes all of them again with libpng at
 ** the given zlib level and the pipeline's settings (RGB, filter NONE) on T
 ** threads (frames dealt round-robin), into memory, and prints one JSON line:
-** frames, threads, level, the encoding wall seconds (median of R rounds) and
-** the bytes produced. Decoding is not timed.
+** frames, threads, level, the encoding wall and process CPU seconds (medians
+** of R rounds) and the bytes produced. Decoding is not timed.
 **
 **   png_encode LEVEL THREADS ROUNDS FRAME.png...
 */
@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 typedef struct img {
@@ -32,6 +33,14 @@ static double wall(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double cpu(void)
+{
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+           (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
 }
 
 static int load(const char *path, img *im)
@@ -101,12 +110,12 @@ int main(int argc, char **argv)
             fprintf(stderr, "png_encode: cannot read %s\n", argv[4 + i]);
             return 2;
         }
-    double t[64];
+    double t[64], c[64];
     size_t bytes = 0;
     for (int r = 0; r < rounds; r++) {
         job J[64];
         pthread_t th[64];
-        double t0 = wall();
+        double t0 = wall(), c0 = cpu();
         for (int k = 0; k < nt; k++) {
             J[k] = (job){im, n, k, nt, level, 0};
             if (k) pthread_create(&th[k], NULL, encode, &J[k]);
@@ -114,13 +123,15 @@ int main(int argc, char **argv)
         encode(&J[0]);
         for (int k = 1; k < nt; k++) pthread_join(th[k], NULL);
         t[r] = wall() - t0;
+        c[r] = cpu() - c0;
         bytes = 0;
         for (int k = 0; k < nt; k++) bytes += J[k].bytes;
     }
     qsort(t, (size_t)rounds, sizeof t[0], cmp);
+    qsort(c, (size_t)rounds, sizeof c[0], cmp);
     printf("{\"frames\": %d, \"width\": %d, \"height\": %d, \"threads\": %d, \"level\": %d, "
-           "\"encode_wall_s\": %.4f, \"bytes\": %zu, \"rounds\": %d}\n",
-           n, im[0].w, im[0].h, nt, level, t[rounds / 2], bytes, rounds);
+           "\"encode_wall_s\": %.4f, \"encode_cpu_s\": %.4f, \"bytes\": %zu, \"rounds\": %d}\n",
+           n, im[0].w, im[0].h, nt, level, t[rounds / 2], c[rounds / 2], bytes, rounds);
     for (int i = 0; i < n; i++) free(im[i].rgb);
     free(im);
     return 0;

@@ -198,33 +198,54 @@ def figures():
 
 @section("frames")
 def frames():
+    """Like with like: `shiftlab animate` writing the PNG frames and no video
+    (animation.video = none: no WebP or MP4, which the reference does not
+    make; the poster and contact sheet stay, 2 images beside 301 frames)
+    against libpng encoding those very frames at the same level and filter
+    on the same two threads. Interleaved rounds (animate, reference, ...),
+    medians of 5; the wall ratio is the key (2 cores), the CPU ratio
+    (process CPU of animate / libpng's encoding CPU) is the one a loaded
+    machine does not bias: under load the pipeline's six threads take a
+    larger share of the cores than libpng's two, which flatters the wall
+    ratio (1.9 measured so, 3.7 quiet)."""
     run = "out/bench/run_frames"
-    # the PNG-frame pipeline this compares with libpng: frames on, WebP only
-    # (the report's defaults are frames = none and WebP + MP4: see "video")
     sh("./shiftlab run scenarios/baseline.ini -o %s --quiet --set animation.frames=png "
-       "--set animation.video=webp" % run)
-    walls = []
-    for i in range(6):
-        _, _, wall, _ = timed(["./shiftlab", "animate", run, "--quiet"])
-        if i:
-            walls.append(wall)
+       "--set animation.video=none" % run)
+    timed(["./shiftlab", "animate", run, "--quiet"])  # warm-up; writes the frames
     fdir = os.path.join(run, "animation", "frames")
     pngs = sorted(os.path.join(fdir, f) for f in os.listdir(fdir)) if os.path.isdir(fdir) else []
     pngs = [f for f in pngs if f.endswith(".png")]
-    pipe = statistics.median(walls)
-    results["animate_wall_s"] = pipe
     if not pngs:
         notes.append("frames: the pipeline wrote no PNG frames: no libpng reference")
         return
-    results["animate_frames"] = len(pngs)
-    results["animate_frames_per_s"] = len(pngs) / pipe
     sh("cc -O2 -o %s/png_encode bench/png_encode.c $(pkg-config --cflags --libs libpng) "
        "-lpthread" % OUT)
     level = os.environ.get("FRAMES_PNG_LEVEL", "6")  # anim_opts_default: png_level 6
-    p = sh("%s/png_encode %s 2 5 %s" % (OUT, level, " ".join(pngs)))
-    ref = json.loads(p.stdout.strip().splitlines()[-1])
-    results["png_encode_same_frames_2threads_s"] = ref["encode_wall_s"]
-    results["frames_vs_png_encode_same_cores"] = pipe / ref["encode_wall_s"]
+    walls, cpus, rwalls, rcpus = [], [], [], []
+    ref = None
+    for _ in range(5):
+        _, cpu, wall, _ = timed(["./shiftlab", "animate", run, "--quiet"])
+        walls.append(wall)
+        cpus.append(cpu)
+        p = sh("%s/png_encode %s 2 1 %s" % (OUT, level, " ".join(pngs)))
+        ref = json.loads(p.stdout.strip().splitlines()[-1])
+        rwalls.append(ref["encode_wall_s"])
+        rcpus.append(ref["encode_cpu_s"])
+    pipe, pcpu = statistics.median(walls), statistics.median(cpus)
+    rw, rc = statistics.median(rwalls), statistics.median(rcpus)
+    results["animate_wall_s"] = pipe
+    results["animate_cpu_s"] = pcpu
+    results["animate_frames"] = len(pngs)
+    results["animate_frames_per_s"] = len(pngs) / pipe
+    results["animate_cpu_ms_per_frame"] = 1e3 * pcpu / len(pngs)
+    results["png_encode_same_frames_2threads_s"] = rw
+    results["png_encode_same_frames_cpu_s"] = rc
+    results["frames_vs_png_encode_same_cores"] = pipe / rw
+    results["frames_vs_png_encode_cpu"] = pcpu / rc
+    ref["encode_wall_s_rounds"] = rwalls
+    ref["encode_cpu_s_rounds"] = rcpus
+    ref["animate_wall_s_rounds"] = walls
+    ref["animate_cpu_s_rounds"] = cpus
     results["frames_reference"] = ref
     # the earlier benchmark (kept keys): bench_anim's synthetic pipeline run
     exe = "build/bench_anim"
@@ -324,6 +345,8 @@ TARGETS = [
     ("frames_vs_png_encode", "<=", 1.5, "x", "pipeline / libpng, synthetic, 1 thread (old)"),
     ("frames_vs_png_encode_same_cores", "<=", 2.0, "x",
      "`shiftlab animate` / libpng on the same frames, level, 2 threads (wall)"),
+    ("frames_vs_png_encode_cpu", "<=", 2.0, "x",
+     "the same, process CPU / libpng's encoding CPU"),
     ("video_frames_per_s", ">=", 40, "frames/s",
      "video pipeline 1280x720, WebP + MP4, rendering included (bench_video)"),
     ("long_run_peak_rss_mb", "<=", 80, "MB", "peak RSS of a 2000 s baseline run"),

@@ -2,8 +2,12 @@
 ** cmd_report.c -- `shiftlab report SCENARIO`: runs the scenario, then draws
 ** the figures, the animation and the baseline comparison into the run
 ** directory and writes index.html last (render/report.c adds the model
-** views). Phases: prepare, run, figures, animation, baseline, write, verdict.
+** views). Phases: prepare, run, figures and animation (the animation on a
+** thread of its own beside the figures, the baseline comparison and the
+** transmission pages: it is most of the report's time), write, verdict.
+** Without --quiet the wall time of each phase is printed.
 */
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -136,6 +140,30 @@ static int animation(const cli_args *a, const scenario *s, int nok, const char *
     snprintf(note, n, "The animation could not be rendered: %s", e.msg);
     if (!a->quiet) fprintf(stderr, "shiftlab: warning: %s\n", note);
     return SL_EXIT_OK;
+}
+
+/* The animation phase on its own thread (anim_from_run renders on the
+** calling thread, which then owns the GL context). Fields of report_in it
+** fills (anim_*) are its own; the figures fill others. */
+typedef struct anim_job {
+    const cli_args *a;
+    const scenario *s;
+    int nok;
+    const char *out;
+    report_in *in;
+    char *note;
+    size_t n;
+    int code;
+    double wall_s;
+} anim_job;
+
+static void *anim_thread(void *arg)
+{
+    anim_job *j = arg;
+    double t0 = sl_wall_time();
+    j->code = animation(j->a, j->s, j->nok, j->out, j->in, j->note, j->n);
+    j->wall_s = sl_wall_time() - t0;
+    return NULL;
 }
 
 /* A transmission: the schematic, a sheet of poses of every gearset (first
@@ -288,7 +316,9 @@ int cli_report(cli_args *a)
     }
     run_case_result *res = sl_calloc((size_t)s->ncases, sizeof *res);
     run_opts o = {out, a->jobs, a->quiet, a->cmdline, 1};
+    double t_start = sl_wall_time(), cpu_start = sl_cpu_time();
     int run_code = run_scenario(s, &o, res, &e);
+    double t_run = sl_wall_time();
     if (run_code != SL_EXIT_OK) /* go on: the report shows the failed cases flagged */
         fprintf(stderr, "shiftlab: %s\n", e.msg);
     int ran = 0, nok = 0; /* did the cases run (each has a status), or did the run stop first? */
@@ -336,14 +366,23 @@ int cli_report(cli_args *a)
     ref_result rr;
     memset(&cr, 0, sizeof cr);
     memset(&rr, 0, sizeof rr);
+    /* the animation beside the figures, the baseline and the transmission */
+    anim_job aj = {a, s, nok, out, &in, note, sizeof note, SL_EXIT_OK, 0};
+    pthread_t ath;
+    int threaded = pthread_create(&ath, NULL, anim_thread, &aj) == 0;
+    if (!threaded) anim_thread(&aj);
+    double t_fig0 = sl_wall_time();
     code = figures(a, s, out, &in);
-    if (code == SL_EXIT_OK) code = animation(a, s, nok, out, &in, note, sizeof note);
+    double t_fig = sl_wall_time() - t_fig0;
     if (code == SL_EXIT_OK) code = baseline(a, out, &bhtml, &base_diff, &cr, &rr, &in);
     in.baseline_html = bhtml.data;
     if (code == SL_EXIT_OK && s->trans) {
         transmission(a, s, res, out, &thtml);
         in.trans_html = thtml.data;
     }
+    if (threaded) pthread_join(ath, NULL);
+    if (code == SL_EXIT_OK) code = aj.code;
+    double t_views = sl_wall_time();
     if (code == SL_EXIT_OK) {
         /* one content tree for index.html, report.png, report.pdf and JUnit */
         sl_err re = {0};
@@ -361,7 +400,15 @@ int cli_report(cli_args *a)
             if (study_fail > 0 && !a->quiet)
                 fprintf(stderr, "shiftlab: %d row(s) of the study comparison out of tolerance "
                                 "(see the report)\n", study_fail);
-            if (!a->quiet) fprintf(stderr, "shiftlab: report written to %s/index.html\n", out);
+            if (!a->quiet) {
+                double t_end = sl_wall_time();
+                fprintf(stderr, "shiftlab: report phases (wall): run %.2f s, figures %.2f s and "
+                        "animation %.2f s side by side (%.2f s), page and outputs %.2f s; "
+                        "%.2f s in all, %.2f s CPU\n", t_run - t_start, t_fig, aj.wall_s,
+                        t_views - t_run, t_end - t_views, t_end - t_start,
+                        sl_cpu_time() - cpu_start);
+                fprintf(stderr, "shiftlab: report written to %s/index.html\n", out);
+            }
         }
         tmpl_free(&data);
     }

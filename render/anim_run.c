@@ -393,6 +393,7 @@ static int apply_size(const char *where, const char *text, long w, long h, anim_
 static int parse_outputs(const kvs *k, const kv *r, int *mask, sl_err *e)
 {
     *mask = 0;
+    if (strcmp(r->val, "none") == 0) return 0; /* frames = png alone (and the sheet, poster) */
     char buf[256];
     snprintf(buf, sizeof buf, "%s", r->val);
     char *save = NULL;
@@ -407,7 +408,7 @@ static int parse_outputs(const kvs *k, const kv *r, int *mask, sl_err *e)
     }
     if (!*mask)
         return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: animation.video: empty (give any of webp, "
-                         "mp4, gif)", k->file, r->line);
+                         "mp4, gif, or none)", k->file, r->line);
     return 0;
 }
 

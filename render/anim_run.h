@@ -35,7 +35,9 @@
 **                                          rounded up to even, with a note
 **       max_pixels    cap on W*H           default 3840*2160
 **       max_frames    refuse longer videos default 2000, 1 .. 100000
-**       video         webp, mp4, gif       default webp, mp4
+**       video         webp, mp4, gif       default webp, mp4; none: no video
+**                                          (PNG frames, contact sheet and
+**                                          poster only)
 **       frames        png | none           default none
 **       title_s       MP4 title card [s]   default 1.5, 0 .. 10
 **       poster_t      poster.png time [s]  default middle of the first shift
