@@ -1349,6 +1349,7 @@ int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, a
     p.ww = o->webp_width > 0 && o->webp_width < w ? o->webp_width : w;
     p.wh = (int)lround((double)h * p.ww / w);
     p.wf = w % p.ww == 0 && p.wh * (w / p.ww) == h ? w / p.ww : 0;
+    if (!(o->outputs & ANIM_OUT_WEBP)) p.wf = 1; /* no WebP: no half-size copy of each frame */
     rc = outputs_open(&p, o, start, end, ts, spin, e);
     if (rc != ANIM_OK) {
         pipe_free(&p);
