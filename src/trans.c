@@ -35,6 +35,17 @@ const char *tr_member_name(int type, int i)
 const char *tr_type_name(int type) { return type >= 0 && type < 3 ? TYPES[type] : "?"; }
 const char *tr_elem_type_name(int type) { return type >= 0 && type < 3 ? ETYPES[type] : "?"; }
 
+const char *tr_order_name(int order)
+{
+    return order == TR_INERTIA_FIRST ? "inertia_first" : "torque_first";
+}
+
+void tr_shift_class(const tr_shift *S, char *buf, size_t n)
+{
+    snprintf(buf, n, "power-%s %s", S->power_on ? "on" : "off",
+             S->upshift ? "upshift" : "downshift");
+}
+
 int tr_present(const scenario *s)
 {
     for (int i = 0; i < s->nkv; i++)
@@ -110,7 +121,7 @@ static const tkey KEYS[] = {
     {"drive", "input_shaft_stiffness_Nm_rad", "3e4", "N*m/rad", "input = speed: the input shaft between the source and the input shaft's members", 0},
     {"drive", "input_shaft_damping_Nms_rad", "1", "N*m*s/rad", "input = speed: its damping", 0},
     {"drive", "output_drag_Nms_rad", "0", "N*m*s/rad", "drag on the load inertia (no vehicle)", 0},
-    {"drive", "shifts", "", "", "FROM>TO@START:DURATION, ... e.g. `1>2@3:0.6, 2>3@6:0.6` (s)", 0},
+    {"drive", "shifts", "", "", "FROM>TO@START:DURATION[:ORDER], ... e.g. `1>2@3:0.6, 6>4@10:0.6` (s); ORDER torque_first | inertia_first, default from the shift's class (power-on downshifts and power-off upshifts: inertia_first)", 0},
     {"drive", "input_torque_Nm", "200", "N*m", "engine/motor torque after the launch ramp", 0},
     {"drive", "launch_s", "0.5", "s", "input torque ramp 0 -> input_torque_Nm", 0},
     {"drive", "torque_profile", "", "N*m", "TIME:TORQUE, ... piecewise-linear engine torque replacing input_torque_Nm and launch_s (power-off: negative)", 0},
@@ -118,6 +129,7 @@ static const tkey KEYS[] = {
     {"drive", "engine_drag_Nms_rad", "0.02", "N*m*s/rad", "viscous drag on the input", 0},
     {"drive", "torque_reduction", "0", "", "fraction of input torque removed during each inertia phase (0..0.9)", 0},
     {"drive", "torque_phase_fraction", "0.2", "", "torque phase length as a fraction of each shift (after the fill)", 0},
+    {"drive", "torque_blip_Nm", "0", "N*m", "engine torque added during the inertia phase of power-off downshifts (rev matching)", 0},
     {"drive", "output_inertia", "1.0", "kg*m^2", "load inertia at the output (no vehicle)", 0},
     {"drive", "load_torque_Nm", "50", "N*m", "load at the output (no vehicle): T0 + c1*w + c2*w|w|", 0},
     {"drive", "load_c1", "0", "N*m*s/rad", "linear load coefficient (no vehicle)", 0},
@@ -1037,6 +1049,20 @@ static int parse_shift_item(pctx *P, const sc_kv *kv, char *it, tr_shift *S)
     S->start = strtod(trim(at + 1), &end);
     if (end == trim(at + 1) || *trim(end) || !isfinite(S->start) || S->start <= 0)
         return fail_kv(P, kv, "shift %s>%s: start must be a time > 0 s", from, to);
+    char *co2 = strchr(co + 1, ':');
+    if (co2) {
+        *co2 = 0;
+        const char *o = trim(co2 + 1);
+        if (strcmp(o, "torque_first") == 0) S->order = TR_TORQUE_FIRST;
+        else if (strcmp(o, "inertia_first") == 0) S->order = TR_INERTIA_FIRST;
+        else {
+            static const char *const orders[] = {"torque_first", "inertia_first"};
+            suggest(o, orders, 2, h, sizeof h);
+            return fail_kv(P, kv, "shift %s>%s: unknown phase order '%s' (torque_first or "
+                           "inertia_first)%s", from, to, o, h);
+        }
+        S->order_given = 1;
+    }
     S->duration = strtod(trim(co + 1), &end);
     if (end == trim(co + 1) || *trim(end) || !(S->duration >= 0.05 && S->duration <= 100))
         return fail_kv(P, kv, "shift %s>%s: duration must be in [0.05, 100] s", from, to);
@@ -1094,6 +1120,7 @@ static int parse_drive(pctx *P)
     if (num(P, "drive", "engine_drag_Nms_rad", 0.02, 0, 100, &D->c_engine) != 0) return -1;
     if (num(P, "drive", "torque_reduction", 0, 0, 0.9, &D->torque_reduction) != 0) return -1;
     if (num(P, "drive", "torque_phase_fraction", 0.2, 0.02, 0.6, &D->torque_fraction) != 0) return -1;
+    if (num(P, "drive", "torque_blip_Nm", 0, 0, 1e5, &D->torque_blip) != 0) return -1;
     if (num(P, "drive", "output_inertia", 1.0, 1e-4, 1e5, &D->J_output) != 0) return -1;
     if (num(P, "drive", "load_torque_Nm", 50, 0, 1e6, &D->load_torque) != 0) return -1;
     if (num(P, "drive", "load_c1", 0, 0, 1e6, &D->load_c1) != 0) return -1;
@@ -1147,6 +1174,23 @@ static int parse_drive(pctx *P)
                 return fail_kv(P, sk, "shift %s>%s starts at %g s, during the launch ramp (%g s)",
                                t->gear[S->from].name, t->gear[S->to].name, S->start, D->launch_s);
             if (shift_elements(P, sk, S) != 0) return -1;
+            /* the class: up or down by |ratio|, power on or off by the engine
+            ** torque at the start; the order follows from it unless given */
+            S->upshift = fabs(t->gear[S->to].ratio) < fabs(t->gear[S->from].ratio);
+            double T0 = D->has_profile ? sig_value(&D->profile, S->start) : D->torque;
+            S->power_on = D->speed_input || T0 >= 0;
+            if (!S->order_given)
+                S->order = S->upshift == S->power_on ? TR_TORQUE_FIRST : TR_INERTIA_FIRST;
+            if (S->order == TR_INERTIA_FIRST &&
+                (t->elem[S->off].type == TR_OWC || t->elem[S->off].has_schedule ||
+                 t->elem[S->on].type == TR_OWC || t->elem[S->on].has_schedule)) {
+                if (S->order_given)
+                    return fail_kv(P, sk, "shift %s>%s: inertia_first needs a scheduled "
+                                   "friction element on both sides (a one-way clutch or a "
+                                   "capacity_schedule cannot control the speed change)",
+                                   t->gear[S->from].name, t->gear[S->to].name);
+                S->order = TR_TORQUE_FIRST;
+            }
             cur = S->to;
             t->nshifts++;
         }

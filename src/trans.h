@@ -98,10 +98,21 @@ typedef struct tr_gear {
     double spin[TR_MAX_SETS][2]; /* planet spins relative to the carrier */
 } tr_gear;
 
+/* Phase order of a shift (tr_shift.order). Power-on upshifts and power-off
+** downshifts hand the torque over first (TR_TORQUE_FIRST); power-on
+** downshifts (kickdown) and power-off upshifts let the offgoing element slip
+** first so the input speed changes, then hand the torque over at the new
+** synchronous speed (TR_INERTIA_FIRST). */
+enum { TR_ORDER_AUTO = 0, TR_TORQUE_FIRST = 1, TR_INERTIA_FIRST = 2 };
+
 typedef struct tr_shift {
     int from, to;             /* gear indices */
     double start, duration;
     int off, on;              /* offgoing and oncoming elements */
+    int upshift;              /* |ratio| falls */
+    int power_on;             /* engine torque >= 0 at the start */
+    int order;                /* TR_TORQUE_FIRST or TR_INERTIA_FIRST (resolved) */
+    int order_given;          /* the item named its order (:torque_first / :inertia_first) */
     tr_where at;
 } tr_shift;
 
@@ -115,6 +126,7 @@ typedef struct tr_drive {
     double torque, launch_s, J_engine, c_engine, torque_reduction;
     double J_output, load_torque, load_c1, load_c2, k_output, c_output;
     double torque_fraction;   /* torque phase as a fraction of each shift */
+    double torque_blip;       /* N*m added in the inertia phase of power-off downshifts */
     sl_sig profile;           /* torque_profile: engine torque over time (when has_profile) */
     int has_profile;
     int speed_input;          /* input = speed: a speed source through an input shaft */
@@ -164,6 +176,9 @@ int tr_dgesvd(int m, int n, double *a, double *s, double *vt, double *superb);
 const char *tr_member_name(int type, int i);
 const char *tr_type_name(int type);
 const char *tr_elem_type_name(int type);
+/* "torque_first" / "inertia_first"; the shift's class "power-on upshift" etc. */
+const char *tr_order_name(int order);
+void tr_shift_class(const tr_shift *S, char *buf, size_t n);
 /* Local member index of a wheel's carrier etc.: TR_G_* of local member i. */
 
 /* `shiftlab check SCENARIO --json`: one JSON object (see issue 14 item 3). */

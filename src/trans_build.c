@@ -30,7 +30,8 @@ double trb_capacity(const trb_claw *c, double t, double w, double z)
     double cap = L->sig.fn ? L->sig.fn(L->sig.ctx, t, NULL) : 0;
     int k = window_of(c, t);
     if (k >= 0) {
-        double ref = z * (c->t1[k] - t) / (c->t1[k] - c->t0[k]);
+        double u = (t - c->t0[k]) / (c->t1[k] - c->t0[k]);
+        double ref = z * (1 - u) + c->r1[k] * u;
         cap += c->K[k] * (absw(w) - ref);
     }
     if (cap < 0) cap = 0;
@@ -245,10 +246,14 @@ static double gear_inertia(const tr_model *M, int g)
 }
 
 /* The two-degree-of-freedom neutral of a shift (the elements common to
-** both gears engaged): with the oncoming slip c'w, torques tau on the
-** shafts, a = c'N Minv N'tau and b = c'N Minv N'c. Returns 0 or -1. */
-static int neutral_ab(const tr_model *M, const tr_shift *S, const double *tau, double *a,
-                      double *b)
+** both gears engaged): shaft speeds w = Nb q' for two coordinates q, and the
+** inverse of its reduced (rigid) inertia matrix. Returns 0 or -1. */
+typedef struct nmodel {
+    double Nb[TR_MAX_SHAFTS][2];
+    double Mi[2][2];
+} nmodel;
+
+static int neutral_model(const tr_model *M, const tr_shift *S, nmodel *nm)
 {
     const tr_desc *t = M->t;
     int n = t->nshafts;
@@ -288,41 +293,70 @@ static int neutral_ab(const tr_model *M, const tr_shift *S, const double *tau, d
     }
     if (tr_dgesvd(nr, n, A, sv, vt, sup) != 0) return -1;
     /* basis of the null space: the last two right singular vectors */
-    double Nb[TR_MAX_SHAFTS][2];
     for (int i = 0; i < n; i++) {
-        Nb[i][0] = vt[(n - 2) * n + i];
-        Nb[i][1] = vt[(n - 1) * n + i];
+        nm->Nb[i][0] = vt[(n - 2) * n + i];
+        nm->Nb[i][1] = vt[(n - 1) * n + i];
     }
     double Mr[2][2] = {{0, 0}, {0, 0}}, row[TR_MAX_SHAFTS];
     for (int i = 0; i < n; i++) {
         double J = M->J_shaft[i] + (i == t->output ? M->J_load : 0);
         for (int p = 0; p < 2; p++)
-            for (int q = 0; q < 2; q++) Mr[p][q] += J * Nb[i][p] * Nb[i][q];
+            for (int q = 0; q < 2; q++) Mr[p][q] += J * nm->Nb[i][p] * nm->Nb[i][q];
     }
     for (int s = 0; s < t->nsets; s++)
         for (int k = 0; k < nplanet_types(&t->set[s]); k++) {
             planet_row(t, s, k, row);
             double pn[2] = {0, 0};
             for (int i = 0; i < n; i++)
-                for (int p = 0; p < 2; p++) pn[p] += row[i] * Nb[i][p];
+                for (int p = 0; p < 2; p++) pn[p] += row[i] * nm->Nb[i][p];
             for (int p = 0; p < 2; p++)
                 for (int q = 0; q < 2; q++) Mr[p][q] += M->J_planet[s][k] * pn[p] * pn[q];
         }
     double det = Mr[0][0] * Mr[1][1] - Mr[0][1] * Mr[1][0];
     if (!(fabs(det) > 0)) return -1;
-    double Mi[2][2] = {{Mr[1][1] / det, -Mr[0][1] / det}, {-Mr[1][0] / det, Mr[0][0] / det}};
-    const tr_element *E = &t->elem[S->on];
-    double cn[2] = {0, 0}, tn[2] = {0, 0};
-    for (int p = 0; p < 2; p++) {
-        cn[p] = Nb[E->a][p] - (E->b >= 0 ? Nb[E->b][p] : 0);
-        for (int i = 0; i < n; i++) tn[p] += Nb[i][p] * tau[i];
-    }
-    *a = *b = 0;
+    nm->Mi[0][0] = Mr[1][1] / det;
+    nm->Mi[0][1] = -Mr[0][1] / det;
+    nm->Mi[1][0] = -Mr[1][0] / det;
+    nm->Mi[1][1] = Mr[0][0] / det;
+    return 0;
+}
+
+/* An element's slip (w_a - w_b) as a row over the two coordinates. */
+static void nm_elem(const tr_desc *t, const nmodel *nm, int el, double c[2])
+{
+    const tr_element *E = &t->elem[el];
+    for (int p = 0; p < 2; p++) c[p] = nm->Nb[E->a][p] - (E->b >= 0 ? nm->Nb[E->b][p] : 0);
+}
+
+/* u' Minv v. */
+static double nm_dot(const nmodel *nm, const double u[2], const double v[2])
+{
+    double r = 0;
     for (int p = 0; p < 2; p++)
-        for (int q = 0; q < 2; q++) {
-            *a += cn[p] * Mi[p][q] * tn[q];
-            *b += cn[p] * Mi[p][q] * cn[q];
-        }
+        for (int q = 0; q < 2; q++) r += u[p] * nm->Mi[p][q] * v[q];
+    return r;
+}
+
+/* The generalised forces of shaft torques tau. */
+static void nm_force(const tr_desc *t, const nmodel *nm, const double *tau, double f[2])
+{
+    f[0] = f[1] = 0;
+    for (int p = 0; p < 2; p++)
+        for (int i = 0; i < t->nshafts; i++) f[p] += nm->Nb[i][p] * tau[i];
+}
+
+/* The neutral of a shift: with the oncoming slip c'w, torques tau on the
+** shafts, a = c'N Minv N'tau and b = c'N Minv N'c. Returns 0 or -1. */
+static int neutral_ab(const tr_model *M, const tr_shift *S, const double *tau, double *a,
+                      double *b)
+{
+    nmodel nm;
+    if (neutral_model(M, S, &nm) != 0) return -1;
+    double cn[2], tn[2];
+    nm_elem(M->t, &nm, S->on, cn);
+    nm_force(M->t, &nm, tau, tn);
+    *a = nm_dot(&nm, cn, tn);
+    *b = nm_dot(&nm, cn, cn);
     return *b > 0 ? 0 : -1;
 }
 
@@ -341,7 +375,7 @@ static double base_torque(const tr_desc *t, double tm)
 
 double trb_input_torque(const tr_model *M, double tm)
 {
-    return base_torque(M->t, tm) * sig_value(&M->torque, tm);
+    return base_torque(M->t, tm) * sig_value(&M->torque, tm) + sig_value(&M->blip, tm);
 }
 
 static double torque_fn(void *ctx, double tm, const double *x)
@@ -350,34 +384,165 @@ static double torque_fn(void *ctx, double tm, const double *x)
     return trb_input_torque(ctx, tm);
 }
 
+static int sched_full(const tr_shift *S, sl_err *e)
+{
+    return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: too many shifts of one element "
+                     "for its schedule", S->at.file, S->at.line);
+}
+
+/* The rigid model's torques on the shafts at input speed w_in in gear g:
+** the engine at time tm (with the cut and blip of the schedule) less its
+** drag, and the load at the output. */
+static void shaft_torques(const tr_model *M, int g, double tm, double w_in, double *tau)
+{
+    const tr_desc *t = M->t;
+    memset(tau, 0, sizeof(double) * TR_MAX_SHAFTS);
+    tau[t->input] = trb_input_torque(M, tm) - t->drive.c_engine * w_in;
+    tau[t->output] -= load_at_output(t, w_in / t->gear[g].ratio);
+}
+
+/* Inertia phase first (power-on downshift, power-off upshift), shift k
+** starting at input speed w_in in its from-gear: over the inertia phase
+** [start, sync] the offgoing element holds the torque T_off that lets the
+** engine torque (or drag) bring the oncoming slip linearly to zero, its own
+** slip tracking a reference rising to the slip it will have at sync; in the
+** torque phase [sync, start + duration] the oncoming element holds the new
+** gear (1.3 x the torque the reduced model asks for) while the offgoing one
+** ramps to zero; then full capacity. Returns 0 or -1 with e. */
+static int schedule_inertia_first(tr_model *M, int k, double w_in, sl_err *e)
+{
+    const tr_desc *t = M->t;
+    const tr_shift *S = &t->shift[k];
+    trb_phase *P = &M->ph[k];
+    const tr_element *On = &t->elem[S->on], *Off = &t->elem[S->off];
+    const char *gf = t->gear[S->from].name, *gt = t->gear[S->to].name;
+    double D = S->duration, ti = P->sync_design - S->start, tp = P->lock_design - P->sync_design;
+    nmodel nm;
+    if (neutral_model(M, S, &nm) != 0)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s: the transmission "
+                         "with %s released is not a two-degree-of-freedom neutral", S->at.file,
+                         S->at.line, gf, gt, Off->name);
+    double tau[TR_MAX_SHAFTS], f[2], con[2], cof[2];
+    shaft_torques(M, S->from, S->start + 0.5 * ti, w_in, tau);
+    nm_force(t, &nm, tau, f);
+    nm_elem(t, &nm, S->on, con);
+    nm_elem(t, &nm, S->off, cof);
+    double a = nm_dot(&nm, con, f), d = nm_dot(&nm, con, cof);
+    double b_on = nm_dot(&nm, con, con), b_off = nm_dot(&nm, cof, cof);
+    double s0 = t->gear[S->from].slip[S->on] * w_in;
+    double sig = s0 >= 0 ? 1 : -1;
+    double so = t->gear[S->to].slip[S->off] >= 0 ? 1 : -1;
+    /* d|s_on|/dt = sig*(a - T*so*d) = -|s0|/ti */
+    double den = sig * so * d;
+    double Toff = fabs(den) > 0 ? (sig * a + fabs(s0) / ti) / den : -1;
+    if (!(Toff >= 0))
+        return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s (%s, inertia phase "
+                         "first): the engine torque cannot move the input %.0f rad/s in %.3g s "
+                         "even with %s fully released (lengthen the shift, or give it "
+                         ":torque_first)", S->at.file, S->at.line, gf, gt,
+                         S->power_on ? "power-on" : "power-off", fabs(s0), ti, Off->name);
+    if (Toff > Off->capacity)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s needs %.0f N*m "
+                         "on %s in its inertia phase, above its capacity_Nm = %g (lengthen the "
+                         "shift)", S->at.file, S->at.line, gf, gt, Toff, Off->name,
+                         Off->capacity);
+    /* the output's speed at sync (rigid estimate), hence the offgoing slip */
+    double ft[2];
+    for (int p = 0; p < 2; p++) ft[p] = f[p] - Toff * so * cof[p];
+    double cout[2] = {nm.Nb[t->output][0], nm.Nb[t->output][1]};
+    double w_out_sync = w_in / t->gear[S->from].ratio + nm_dot(&nm, cout, ft) * ti;
+    double s1 = fabs(t->gear[S->to].slip[S->off] * t->gear[S->to].ratio * w_out_sync);
+    P->t_off = Toff;
+    P->s1_est = s1;
+    P->s0_est = fabs(s0);
+    /* the oncoming element's torque to hold the new gear: at sync with the
+    ** offgoing element still at T_off, and with it released */
+    double hold0 = fmin(On->capacity, 1.3 * fabs(s0) / (ti * b_on));
+    double hold1 = fmin(On->capacity, fmax(hold0, 1.3 * fabs(a) / b_on));
+    P->t_ff = hold1;
+    P->k_gain = 1.0 / (b_off * 0.05 * ti);
+    /* offgoing: down to T_off (tracking its slip), then to zero in the torque phase */
+    sl_sig *o = &M->cap[S->off];
+    if (sig_table_add(o, S->start, Off->capacity) ||
+        sig_table_add(o, S->start + 0.05 * ti, Toff) || sig_table_add(o, P->sync_design, Toff) ||
+        sig_table_add(o, P->lock_design, 0))
+        return sched_full(S, e);
+    trb_claw *cw = &M->claw[S->off];
+    if (cw->nwin < TRB_MAXWIN) {
+        cw->t0[cw->nwin] = S->start;
+        cw->t1[cw->nwin] = P->sync_design;
+        cw->K[cw->nwin] = P->k_gain;
+        cw->r1[cw->nwin] = s1;
+        cw->nwin++;
+    }
+    /* oncoming: filled during the inertia phase, catches at sync, holds, full */
+    sl_sig *c = &M->cap[S->on];
+    double catch0 = P->sync_design - 0.03 * D;
+    if (sig_table_add(c, catch0, 0) || sig_table_add(c, P->sync_design, hold0) ||
+        sig_table_add(c, P->sync_design + 0.5 * tp, hold1) ||
+        sig_table_add(c, P->lock_design, hold1) ||
+        sig_table_add(c, P->lock_design + 0.1 * D, On->capacity))
+        return sched_full(S, e);
+    return 0;
+}
+
 static int schedule(tr_model *M, sl_err *e)
 {
     const tr_desc *t = M->t;
     const tr_drive *D = &t->drive;
-    /* the input torque's cut factor over each inertia phase */
+    /* the phases of every shift; the input torque's cut factor (power on:
+    ** over the inertia phase of an upshift, over the torque phase of a
+    ** downshift) and blip (power-off downshifts, over the inertia phase) */
     memset(&M->torque, 0, sizeof M->torque);
+    memset(&M->blip, 0, sizeof M->blip);
     sig_table_add(&M->torque, 0, 1);
     for (int k = 0; k < t->nshifts; k++) {
         const tr_shift *S = &t->shift[k];
         trb_phase *P = &M->ph[k];
         double fill = t->elem[S->on].fill_s;
+        P->order = S->order;
         P->start = S->start;
         P->fill_end = S->start + fill;
-        P->torque_end = P->fill_end + D->torque_fraction * S->duration;
         P->lock_design = S->start + S->duration;
-        if (P->torque_end > S->start + 0.8 * S->duration)
-            return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s: the fill "
-                             "(%g s) and torque phase leave less than 20 %% of %g s for the "
-                             "inertia phase", S->at.file, S->at.line, t->gear[S->from].name,
-                             t->gear[S->to].name, fill, S->duration);
-        if (D->torque_reduction > 0) {
-            double ti = P->lock_design - P->torque_end;
-            if (sig_table_add(&M->torque, P->torque_end, 1) ||
-                sig_table_add(&M->torque, P->torque_end + 0.1 * ti, 1 - D->torque_reduction) ||
-                sig_table_add(&M->torque, P->lock_design, 1 - D->torque_reduction) ||
-                sig_table_add(&M->torque, P->lock_design + 0.1 * S->duration, 1))
+        double c0, c1; /* the window of the cut or blip */
+        if (S->order == TR_INERTIA_FIRST) {
+            P->sync_design = S->start + (1 - D->torque_fraction) * S->duration;
+            P->torque_end = P->lock_design;
+            if (P->fill_end > P->sync_design - 0.05 * S->duration)
+                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s: the fill "
+                                 "of %s (%g s) does not end before the inertia phase (%g s)",
+                                 S->at.file, S->at.line, t->gear[S->from].name,
+                                 t->gear[S->to].name, t->elem[S->on].name, fill,
+                                 P->sync_design - S->start);
+            c0 = P->sync_design;
+            c1 = P->lock_design;
+        } else {
+            P->torque_end = P->fill_end + D->torque_fraction * S->duration;
+            P->sync_design = P->lock_design;
+            if (P->torque_end > S->start + 0.8 * S->duration)
+                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s: the fill "
+                                 "(%g s) and torque phase leave less than 20 %% of %g s for the "
+                                 "inertia phase", S->at.file, S->at.line, t->gear[S->from].name,
+                                 t->gear[S->to].name, fill, S->duration);
+            c0 = P->torque_end;
+            c1 = P->lock_design;
+        }
+        double w = c1 - c0;
+        if (S->power_on && D->torque_reduction > 0) {
+            if (sig_table_add(&M->torque, c0, 1) ||
+                sig_table_add(&M->torque, c0 + 0.1 * w, 1 - D->torque_reduction) ||
+                sig_table_add(&M->torque, c1, 1 - D->torque_reduction) ||
+                sig_table_add(&M->torque, c1 + 0.1 * S->duration, 1))
                 return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: too many shifts for "
                                  "the torque schedule", S->at.file, S->at.line);
+        }
+        if (!S->power_on && !S->upshift && D->torque_blip > 0) {
+            if (sig_table_add(&M->blip, c0, 0) ||
+                sig_table_add(&M->blip, c0 + 0.1 * w, D->torque_blip) ||
+                sig_table_add(&M->blip, c1, D->torque_blip) ||
+                sig_table_add(&M->blip, c1 + 0.1 * S->duration, 0))
+                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: too many shifts for "
+                                 "the torque blip schedule", S->at.file, S->at.line);
         }
     }
     /* capacities: engaged in the launch gear = full from t = 0 */
@@ -395,7 +560,8 @@ static int schedule(tr_model *M, sl_err *e)
         const tr_shift *S = &t->shift[k];
         trb_phase *P = &M->ph[k];
         double Jg = gear_inertia(M, g);
-        while (tt < P->torque_end) {
+        double t_plan = S->order == TR_INERTIA_FIRST ? S->start : P->torque_end;
+        while (tt < t_plan) {
             double w_out = w_in / t->gear[g].ratio;
             double Tin = trb_input_torque(M, tt) - D->c_engine * w_in;
             double Tl = tt < D->launch_s ? load_at_output(t, w_out) * tt / D->launch_s
@@ -406,85 +572,77 @@ static int schedule(tr_model *M, sl_err *e)
         }
         double w_out = w_in / t->gear[g].ratio;
         const tr_element *On = &t->elem[S->on];
-        if (On->type == TR_OWC || On->has_schedule) {
+        if (S->order == TR_INERTIA_FIRST) {
+            if (schedule_inertia_first(M, k, w_in, e) != 0) return -1;
+        } else if (On->type == TR_OWC || On->has_schedule) {
             /* a one-way clutch comes on by itself when its slip reverses: only the
             ** offgoing element is scheduled, and the inertia phase is the engine's */
             const tr_element *Off = &t->elem[S->off];
             sl_sig *o = &M->cap[S->off];
             if (Off->type != TR_OWC && !Off->has_schedule &&
                 (sig_table_add(o, S->start, Off->capacity) || sig_table_add(o, P->torque_end, 0)))
-                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: too many shifts of "
-                                 "one element for its schedule", S->at.file, S->at.line);
+                return sched_full(S, e);
             P->t_ff = 0;
-            while (tt < P->lock_design) {
-                double Tin = trb_input_torque(M, tt) - D->c_engine * w_in;
-                w_in += h * (Tin - load_at_output(t, w_in / t->gear[g].ratio) /
-                             t->gear[g].ratio) / Jg;
-                tt += h;
+        } else {
+            double ti = P->lock_design - P->torque_end;
+            double tau[TR_MAX_SHAFTS];
+            shaft_torques(M, g, P->torque_end + 0.5 * ti, w_in, tau);
+            double T = base_torque(t, P->torque_end);
+            double a, b;
+            if (neutral_ab(M, S, tau, &a, &b) != 0)
+                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s: the "
+                                 "transmission with %s released is not a two-degree-of-freedom "
+                                 "neutral", S->at.file, S->at.line, t->gear[S->from].name,
+                                 t->gear[S->to].name, t->elem[S->off].name);
+            double s0 = t->gear[g].slip[S->on] * w_in;
+            double sig = s0 >= 0 ? 1 : -1;
+            double Tff = (sig * a + fabs(s0) / ti) / b;
+            if (Tff < 0) Tff = 0;
+            P->t_ff = Tff;
+            P->s0_est = fabs(s0);
+            P->k_gain = 1.0 / (b * 0.05 * ti);
+            if (Tff > On->capacity)
+                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s needs %.0f "
+                                 "N*m on %s, above its capacity_Nm = %g (lengthen the shift)",
+                                 S->at.file, S->at.line, t->gear[S->from].name,
+                                 t->gear[S->to].name, Tff, On->name, On->capacity);
+            /* oncoming: fill, ramp, hold (+ tracking), full */
+            sl_sig *c = &M->cap[S->on];
+            int bad = sig_table_add(c, P->fill_end, 0) || sig_table_add(c, P->torque_end, Tff) ||
+                      sig_table_add(c, P->lock_design, Tff) ||
+                      sig_table_add(c, P->lock_design + 0.1 * S->duration, On->capacity);
+            trb_claw *cw = &M->claw[S->on];
+            if (cw->nwin < TRB_MAXWIN) {
+                cw->t0[cw->nwin] = P->torque_end;
+                cw->t1[cw->nwin] = P->lock_design;
+                cw->K[cw->nwin] = P->k_gain;
+                cw->r1[cw->nwin] = 0;
+                cw->nwin++;
             }
-            w_in = w_in / t->gear[g].ratio * t->gear[S->to].ratio;
-            g = S->to;
-            continue;
+            /* offgoing: from 1.3 x its static torque to zero over the torque phase */
+            const tr_element *Off = &t->elem[S->off];
+            if (Off->type != TR_OWC && !Off->has_schedule) {
+                double sn = t->gear[S->to].slip[S->off];
+                double r0 = t->gear[S->from].ratio, r1 = t->gear[S->to].ratio;
+                double Ts = fabs(sn) > 1e-9 ? fabs(T) * fabs(1 - r0 / r1) / fabs(sn)
+                                            : Off->capacity;
+                double hold = fmin(Off->capacity, 1.3 * Ts);
+                sl_sig *o = &M->cap[S->off];
+                bad = bad || sig_table_add(o, S->start, Off->capacity) ||
+                      sig_table_add(o, P->fill_end, hold) || sig_table_add(o, P->torque_end, 0);
+            }
+            if (bad) return sched_full(S, e);
         }
-        double tau[TR_MAX_SHAFTS] = {0};
-        double T = base_torque(t, P->torque_end);
-        tau[t->input] = T * (1 - D->torque_reduction) - D->c_engine * w_in;
-        tau[t->output] -= load_at_output(t, w_out);
-        double a, b;
-        if (neutral_ab(M, S, tau, &a, &b) != 0)
-            return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s: the "
-                             "transmission with %s released is not a two-degree-of-freedom "
-                             "neutral", S->at.file, S->at.line, t->gear[S->from].name,
-                             t->gear[S->to].name, t->elem[S->off].name);
-        double s0 = t->gear[g].slip[S->on] * w_in;
-        double ti = P->lock_design - P->torque_end;
-        double sig = s0 >= 0 ? 1 : -1;
-        double Tff = (sig * a + fabs(s0) / ti) / b;
-        if (Tff < 0) Tff = 0;
-        P->t_ff = Tff;
-        P->s0_est = fabs(s0);
-        P->k_gain = 1.0 / (b * 0.05 * ti);
-        if (Tff > On->capacity)
-            return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: shift %s>%s needs %.0f N*m "
-                             "on %s, above its capacity_Nm = %g (lengthen the shift)",
-                             S->at.file, S->at.line, t->gear[S->from].name, t->gear[S->to].name,
-                             Tff, On->name, On->capacity);
-        /* oncoming: fill, ramp, hold (+ tracking), full */
-        sl_sig *c = &M->cap[S->on];
-        int bad = sig_table_add(c, P->fill_end, 0) || sig_table_add(c, P->torque_end, Tff) ||
-                  sig_table_add(c, P->lock_design, Tff) ||
-                  sig_table_add(c, P->lock_design + 0.1 * S->duration, On->capacity);
-        trb_claw *cw = &M->claw[S->on];
-        if (cw->nwin < TRB_MAXWIN) {
-            cw->t0[cw->nwin] = P->torque_end;
-            cw->t1[cw->nwin] = P->lock_design;
-            cw->K[cw->nwin] = P->k_gain;
-            cw->nwin++;
-        }
-        /* offgoing: from 1.3 x its static torque to zero over the torque phase */
-        const tr_element *Off = &t->elem[S->off];
-        if (Off->type != TR_OWC && !Off->has_schedule) {
-            double sn = t->gear[S->to].slip[S->off];
-            double r0 = t->gear[S->from].ratio, r1 = t->gear[S->to].ratio;
-            double Ts = fabs(sn) > 1e-9 ? fabs(T) * fabs(1 - r0 / r1) / fabs(sn) : Off->capacity;
-            double hold = fmin(Off->capacity, 1.3 * Ts);
-            sl_sig *o = &M->cap[S->off];
-            bad = bad || sig_table_add(o, S->start, Off->capacity) ||
-                  sig_table_add(o, P->fill_end, hold) || sig_table_add(o, P->torque_end, 0);
-        }
-        if (bad)
-            return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: too many shifts of one "
-                             "element for its schedule", S->at.file, S->at.line);
         /* on to the new gear: the output keeps its speed */
-        int g1 = S->to;
+        (void)w_out;
         while (tt < P->lock_design) {
             double Tin = trb_input_torque(M, tt) - D->c_engine * w_in;
             w_in += h * (Tin - load_at_output(t, w_in / t->gear[g].ratio) / t->gear[g].ratio) /
                     Jg;
             tt += h;
         }
-        w_in = w_in / t->gear[g].ratio * t->gear[g1].ratio;
-        g = g1;
+        w_in = w_in / t->gear[g].ratio * t->gear[S->to].ratio;
+        g = S->to;
     }
     return 0;
 }
@@ -718,6 +876,7 @@ int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
     /* breakpoints: every schedule point and tracking window edge */
     int nb = 0;
     nb += sig_breaks(&M->torque, 0, 1e300, M->breaks + nb, 256 - nb);
+    nb += sig_breaks(&M->blip, 0, 1e300, M->breaks + nb, 256 - nb);
     if (D->has_profile) nb += sig_breaks(&D->profile, 0, 1e300, M->breaks + nb, 256 - nb);
     else if (nb < 256) M->breaks[nb++] = D->launch_s;
     nb += sig_breaks(&M->load_ramp, 0, 1e300, M->breaks + nb, 256 - nb);

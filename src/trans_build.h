@@ -22,6 +22,16 @@
 ** overruns by itself), inertia phase (held level plus a slip-tracking term
 ** that brings the oncoming slip linearly to zero at start + duration),
 ** then full capacity; optional input torque reduction in the inertia phase.
+** That is the order of power-on upshifts and power-off downshifts (a
+** power-off downshift may add drive.torque_blip_Nm in its inertia phase).
+** Power-on downshifts (kickdown) and power-off upshifts run the inertia
+** phase first: the offgoing element drops to the level the reduced model
+** asks for so the engine torque (or drag) moves the input to the new
+** synchronous speed over (1 - torque_phase_fraction) x duration, its slip
+** tracking a reference that rises linearly to the estimated slip at sync;
+** then, in the torque phase, the oncoming element takes the torque at zero
+** slip while the offgoing one ramps to zero at start + duration (power-on:
+** the input torque reduction applies in this handover instead).
 */
 #ifndef SL_TRANS_BUILD_H
 #define SL_TRANS_BUILD_H
@@ -38,11 +48,16 @@ typedef struct trb_claw {
     bg_law base;              /* first: the engine sees a bg_law */
     int nwin;
     double t0[TRB_MAXWIN], t1[TRB_MAXWIN], K[TRB_MAXWIN];
+    double r1[TRB_MAXWIN];    /* reference at t1 (0: the oncoming's slip falls to zero;
+                              ** an offgoing element's slip rises to r1) */
     double cap_max;
 } trb_claw;
 
 typedef struct trb_phase {
     double start, fill_end, torque_end, lock_design, t_ff, k_gain, s0_est;
+    int order;                /* TR_TORQUE_FIRST or TR_INERTIA_FIRST */
+    double sync_design;       /* inertia phase first: designed end of the inertia phase */
+    double t_off, s1_est;     /* inertia phase first: offgoing level and its slip at sync */
 } trb_phase;
 
 typedef struct tr_model {
@@ -54,6 +69,7 @@ typedef struct tr_model {
     bg_law plain[TR_MAX_ELEMS];   /* elements with an explicit capacity_schedule (laws.h clutch) */
     sl_sig speed;                 /* drive.input = speed: the source's speed */
     sl_sig cap[TR_MAX_ELEMS], torque, load_ramp;  /* torque: the cut factor of the inertia phases */
+    sl_sig blip;                  /* N*m added to the engine torque (power-off downshifts) */
     int j_shaft[TR_MAX_SHAFTS], n_shaft_I[TR_MAX_SHAFTS];
     int n_planet_I[TR_MAX_SETS][2];
     int n_elem[TR_MAX_ELEMS];
@@ -73,7 +89,7 @@ int trb_build(const tr_desc *t, tr_model *m, sl_err *e);
 void trb_free(tr_model *m);
 
 /* Engine torque at time t: the drive's profile (or ramp) times the cut of
-** the inertia phases. */
+** the shifts, plus the blips of power-off downshifts. */
 double trb_input_torque(const tr_model *m, double t);
 
 /* Capacity of element k at time t for slip w and hold state z (for tests). */

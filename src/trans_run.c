@@ -261,11 +261,21 @@ static void metrics(rctx *R, trun_result *res)
         double wend = k + 1 < t->nshifts ? t->shift[k + 1].start : tend;
         int son = C->c_el0 + 3 * S->on + 1, soff = C->c_el0 + 3 * S->off + 1;
         int toff = C->c_el0 + 3 * S->off;
-        long last = -1, tpe = -1;
+        o->order = S->order;
+        /* the offgoing element has let go below 1 % of its largest torque in the shift */
+        double T_offmax = 0;
+        for (long i = 0; i < R->n; i++) {
+            double tm = col_at(R, i, 0);
+            if (tm >= S->start && tm <= wend) T_offmax = fmax(T_offmax, fabs(col_at(R, i, toff)));
+        }
+        double thr = fmax(0.1, 0.01 * T_offmax);
+        long last = -1, tpe = -1, sync = -1, held = -1;
         for (long i = 0; i < R->n; i++) {
             double tm = col_at(R, i, 0);
             if (tm < S->start || tm > wend) continue;
             if (fabs(col_at(R, i, son)) >= LOCK_SLIP) last = i;
+            else if (sync < 0) sync = i;
+            if (fabs(col_at(R, i, toff)) > thr) held = i;
             if (tpe < 0) {
                 int released = t->elem[S->off].type == TR_OWC
                                    ? fabs(col_at(R, i, toff)) <= 1e-6
@@ -273,11 +283,22 @@ static void metrics(rctx *R, trun_result *res)
                 if (released) tpe = i;
             }
         }
-        o->lockup = last >= 0 && last + 1 < R->n ? col_at(R, last + 1, 0) : S->start;
+        /* the shift is over when the oncoming element stays locked and the
+        ** offgoing one has let go of its torque */
+        double on_lock = last >= 0 && last + 1 < R->n ? col_at(R, last + 1, 0) : S->start;
+        double off_rel = held >= 0 && held + 1 < R->n ? col_at(R, held + 1, 0) : S->start;
+        o->lockup = fmax(on_lock, off_rel);
         o->duration = o->lockup - S->start;
-        double tp = tpe >= 0 ? col_at(R, tpe, 0) : NAN;
-        o->torque_phase = tp - S->start;
-        o->inertia_phase = o->lockup - tp;
+        if (S->order == TR_INERTIA_FIRST) {
+            /* the input reaches the new synchronous speed, then the handover */
+            double ts = sync >= 0 ? col_at(R, sync, 0) : NAN;
+            o->inertia_phase = ts - S->start;
+            o->torque_phase = o->lockup - ts;
+        } else {
+            double tp = tpe >= 0 ? col_at(R, tpe, 0) : NAN;
+            o->torque_phase = tp - S->start;
+            o->inertia_phase = o->lockup - tp;
+        }
         double D = S->duration;
         double pre = mean_over(R, C->c_tout, S->start - 0.3 * D, S->start);
         double post = mean_over(R, C->c_tout, o->lockup + 0.5 * D, fmin(o->lockup + D, wend));
@@ -369,6 +390,10 @@ static void metrics_json(sl_buf *b, const sc_case *c, const tr_model *M, const t
         sl_json_str(b, t->gear[S->from].name);
         sl_buf_puts(b, ", \"to\": ");
         sl_json_str(b, t->gear[S->to].name);
+        char cls[40];
+        tr_shift_class(&t->shift[k], cls, sizeof cls);
+        sl_buf_printf(b, ", \"class\": \"%s\", \"order\": \"%s\"", cls,
+                      tr_order_name(S->order));
         struct { const char *k; double v; } f[] = {
             {"start_s", S->start}, {"lockup_s", S->lockup}, {"duration_s", S->duration},
             {"designed_duration_s", S->designed},

@@ -22,6 +22,7 @@
 /* One shift's measured metrics. */
 typedef struct trun_shift {
     int from, to;
+    int order;                /* TR_TORQUE_FIRST or TR_INERTIA_FIRST (the schedule's) */
     double start, lockup, duration, designed, torque_phase, inertia_phase;
     double overshoot_pct, torque_hole_pct, peak_jerk;
     double friction_J[TR_MAX_ELEMS];

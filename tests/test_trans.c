@@ -210,13 +210,15 @@ static void test_aod_owc_overrun_sequence(void **st)
     check_sequence("scenarios/transmissions/ford_aod.ini", 3);
 }
 
-/* A power-on downshift (3>2) and a power-off upshift (2>3 with the engine
-** torque negative) on the AOD, set from the command line: the same bars. */
+/* A power-on downshift (3>2, inertia phase first by its class) and a
+** power-off upshift (2>3 with the engine torque negative; at -20 N*m of drag
+** the input cannot fall to the 3rd-gear speed in 0.6 s, so it is given
+** :torque_first) on the AOD, set from the command line: the same bars. */
 static void test_aod_downshift_power_off(void **st)
 {
     (void)st;
     const char *sets[] = {"drive.torque_profile=0:0, 0.5:250, 11:250, 11.3:-20",
-                          "drive.shifts=1>2@3:0.6, 2>3@6.5:0.6, 3>2@9:0.8, 2>3@11.5:0.6",
+                          "drive.shifts=1>2@3:0.6, 2>3@6.5:0.6, 3>2@9:0.8, 2>3@11.5:0.6:torque_first",
                           "sim.end=14"};
     sl_err e = {0};
     scenario *s = sc_load("scenarios/transmissions/ford_aod.ini", sets, 3, &e);
