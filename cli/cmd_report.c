@@ -41,6 +41,12 @@ static int prepare(const cli_args *a, const scenario *s, const char *out)
         fprintf(stderr, "shiftlab: %s\n", e.msg);
         return SL_EXIT_INPUT;
     }
+    /* a bad [animation] key fails before the cases run, naming the scenario's
+    ** own file and line (not the copy the animation step reads later) */
+    if (!a->no_anim && anim_check_scenario(s, &e) != 0) {
+        fprintf(stderr, "shiftlab: %s\n", e.msg);
+        return SL_EXIT_INPUT;
+    }
     /* through the safe-path layer: a symlink or FIFO named index.html is
     ** refused, not removed */
     sl_out_root(out);

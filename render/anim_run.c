@@ -968,6 +968,15 @@ int anim_check_scenario(const scenario *s, sl_err *e)
                            "= %d", where, ws, we, ao.fps, ts, nframes, ak.max_frames);
         }
     }
+    /* line 0 is a --set key (file lines count from 1): say so, as sc_load does */
+    char pre[300];
+    snprintf(pre, sizeof pre, "%s:0: ", k.file);
+    size_t np = strlen(pre);
+    if (rc != 0 && strncmp(e->msg, pre, np) == 0) {
+        char tail[sizeof e->msg];
+        snprintf(tail, sizeof tail, "%s", e->msg + np);
+        snprintf(e->msg, sizeof e->msg, "--set %.1000s", tail);
+    }
     kvs_free(&k);
     return rc;
 }

@@ -518,6 +518,7 @@ int cmp_run(const char *base_dir, const char *new_dir, const cmp_opts *o, cmp_re
     /* a rule from the command line or the run's scenario that matched nothing
     ** is a typo, not a tolerance: never ignore it silently */
     if (cmp_rule_unused(&high, 1, e) != 0 || cmp_rule_unused(&low, 0, e) != 0) goto out;
+    if (!quiet) cmp_rule_warn_unused(&high);
     if (r->nsignals) qsort(r->signals, r->nsignals, sizeof *r->signals, cmp_sig_order);
     if (r->nmetrics) qsort(r->metrics, r->nmetrics, sizeof *r->metrics, met_order);
     if (r->nimages) qsort(r->images, r->nimages, sizeof *r->images, img_order);

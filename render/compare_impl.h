@@ -53,6 +53,9 @@ void cmp_rules_append(rules *dst, const rules *src);
 /* A rule no name matched is a typo, not a tolerance: -1 with e naming it
 ** (only the --tol rules when only_cli), else 0. */
 int cmp_rule_unused(const rules *rs, int only_cli, sl_err *e);
+/* Warns on stderr about each compare.ini rule of rs that matched nothing (a
+** shared compare.ini may hold rules for other runs, so it is not an error). */
+void cmp_rule_warn_unused(const rules *rs);
 const rule *cmp_rule_lookup(const chain *c, const char *name);
 
 /* compare_curves.c */

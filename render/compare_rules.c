@@ -183,6 +183,18 @@ int cmp_rule_unused(const rules *rs, int only_cli, sl_err *e)
     return 0;
 }
 
+void cmp_rule_warn_unused(const rules *rs)
+{
+    for (size_t i = 0; i < rs->n; i++) {
+        const rule *ru = &rs->v[i];
+        if (ru->used || strcmp(ru->where, "--tol") == 0) continue;
+        if (is_special(ru->pat) && strncmp(ru->pat, "figures.", 8) != 0) continue;
+        fprintf(stderr, "compare: warning: %s: tolerance %s matches nothing in these "
+                        "directories (kept: a shared compare.ini may name other runs' signals)\n",
+                ru->where, ru->pat);
+    }
+}
+
 /* The highest-priority rule matching name (patterns for ordinary names;
 ** special names only match literally), or NULL. */
 const rule *cmp_rule_lookup(const chain *c, const char *name)

@@ -433,7 +433,7 @@ static int parse_loc(const sc_kv *kv, int n, plot_loc *out, sl_err *e)
 {
     *out = PLOT_LOC_AUTO;
     if (!kv) return 0;
-    const char *names[NLOCS];
+    const char *names[NLOCS] = {0};
     for (int i = 0; i < n; i++) {
         names[i] = LOCS[i].name;
         if (ieq(kv->value, LOCS[i].name)) {

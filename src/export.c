@@ -273,7 +273,7 @@ static int setup(gen *G)
         if (clash) {
             char tmp[IDLEN];
             snprintf(tmp, sizeof tmp, "%s", G->nid[i]);
-            snprintf(G->nid[i], IDLEN, "p_%.50s_%d", tmp, i);
+            snprintf(G->nid[i], IDLEN, "p_%.48s_%d", tmp, i);
         }
     }
     for (int i = 0; i < G->nx; i++) {
@@ -284,7 +284,7 @@ static int setup(gen *G)
         if (clash) {
             char tmp[IDLEN];
             snprintf(tmp, sizeof tmp, "%s", G->sid[i]);
-            snprintf(G->sid[i], IDLEN, "x_%.50s_%d", tmp, i);
+            snprintf(G->sid[i], IDLEN, "x_%.48s_%d", tmp, i);
         }
     }
     int r = 0;

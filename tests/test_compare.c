@@ -537,6 +537,24 @@ static void test_missing_case_and_metrics(void **state)
     cmp_result_free(&r);
     /* a --tol that matches nothing is a typo: bad input, never ignored (issue 13) */
     assert_int_equal(cli2(a, b, NULL, tols, 1), SL_EXIT_INPUT);
+    /* a compare.ini rule that matches nothing is kept (a shared file may name
+    ** other runs' signals) but said on stderr with its file and line; the missing
+    ** case still makes the directories differ (exit 1) */
+    if (tool()) {
+        put_file(a, "compare.ini", "[compare]\novershoot_pct = 0.05\nno_such_signal = 1\n");
+        char *log = sl_aprintf("%s/compare.stderr", d);
+        char *cmd = sl_aprintf("'%s' compare '%s' '%s' -o '%s' 2>'%s' >/dev/null", tool(), a, b,
+                               d, log);
+        int xs = system(cmd);
+        assert_true(WIFEXITED(xs) && WEXITSTATUS(xs) == SL_EXIT_DIFF);
+        char *txt = slurp(log);
+        assert_non_null(txt);
+        assert_non_null(strstr(txt, "compare.ini:3: tolerance no_such_signal matches nothing"));
+        assert_null(strstr(txt, "tolerance overshoot_pct"));
+        free(txt);
+        free(cmd);
+        free(log);
+    }
     put_file(a, "compare.ini", "[compare]\novershoot_pct 0.05\n");
     assert_int_equal(cmp_run(a, b, NULL, &r, &e), -1);
     assert_non_null(strstr(e.msg, "compare.ini:2"));
