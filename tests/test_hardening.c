@@ -149,6 +149,29 @@ static void test_unwritable_output(void **st)
     assert_int_equal(tu_sh("%s run %s -o /dev/null --quiet 2>/dev/null", tu_tool(), scn), 2);
 }
 
+/* A bad [animation] key (in the file or from --set) fails the report before
+** any case runs: exit 2, the scenario's own file:line or "--set", and no
+** run directory left behind. */
+static void test_bad_animation_key_fails_first(void **st)
+{
+    (void)st;
+    const char *scn = write_tmp("badanim.ini", "[shift]\nstart = 3\nduration = 1\n[sim]\nend = 6\n"
+                                               "[animation]\nfps = 10\nvideo = webp, avi\n");
+    char scnp[512];
+    snprintf(scnp, sizeof scnp, "%s", scn);
+    assert_int_equal(tu_sh("%s report %s -o %s/ba1 --quiet 2>%s/ba1.err", tu_tool(), scnp, dir,
+                           dir), 2);
+    assert_int_equal(tu_sh("grep -q '%s:8: animation.video' %s/ba1.err", scnp, dir), 0);
+    assert_int_equal(tu_sh("test -e %s/ba1", dir), 1);
+    const char *ok = write_tmp("okanim.ini", "[shift]\nstart = 3\nduration = 1\n[sim]\nend = 6\n");
+    char okp[512];
+    snprintf(okp, sizeof okp, "%s", ok);
+    assert_int_equal(tu_sh("%s report %s -o %s/ba2 --quiet --set animation.fps=0 2>%s/ba2.err",
+                           tu_tool(), okp, dir, dir), 2);
+    assert_int_equal(tu_sh("grep -q '^shiftlab: --set animation.fps: ' %s/ba2.err", dir), 0);
+    assert_int_equal(tu_sh("test -e %s/ba2/cases", dir), 1);
+}
+
 static int setup(void **st)
 {
     (void)st;
@@ -168,6 +191,7 @@ int main(void)
         cmocka_unit_test(test_symlink_inside_outdir),
         cmocka_unit_test(test_names_cannot_escape),
         cmocka_unit_test(test_unwritable_output),
+        cmocka_unit_test(test_bad_animation_key_fails_first),
     };
     return cmocka_run_group_tests_name("hardening", tests, setup, teardown);
 }
