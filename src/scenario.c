@@ -577,6 +577,10 @@ static int split_list(char *v, char ***items)
     return n;
 }
 
+/* The stand-in definition of a transmission key in a case section (its
+** value is checked per case by tr_for_case, never set in sc_params). */
+static const pdef TR_PDEF = {0};
+
 typedef struct swept {
     const pdef *d;
     const sc_kv *kv;
@@ -611,6 +615,22 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
             snprintf(sec, sizeof sec, "%.*s", (int)(dot - kv->key), kv->key);
             snprintf(key, sizeof key, "%s", dot + 1);
             d = find_param(sec, key);
+            if (!d && s->trans) {
+                /* a transmission key: checked here, applied by tr_for_case */
+                char th[300];
+                int r = tr_key_check(s->trans, kv->key, th, sizeof th);
+                if (r < 0) {
+                    rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s%s",
+                                   kv->file, kv->line, kv->section, kv->key, th);
+                    goto out_rc;
+                }
+                if (r == 0 && th[0]) {
+                    rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: unknown key%s", kv->file,
+                                   kv->line, kv->section, kv->key, th);
+                    goto out_rc;
+                }
+                if (r == 1) d = &TR_PDEF;
+            }
             if (!d) {
                 char h[128];
                 hint(sec, key, h, sizeof h);
@@ -629,7 +649,7 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
         }
         /* remove an earlier sweep of the same key (base overridden) */
         for (int k = 0; k < nsw; k++)
-            if (sw[k].d == d) {
+            if (sw[k].d == d && d != &TR_PDEF) {
                 free(sw[k].buf);
                 free(sw[k].items);
                 sw[k] = sw[--nsw];
@@ -645,14 +665,14 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
             w->n = split_list(w->buf, &w->items);
             for (int k = 0; k < w->n; k++) {
                 sc_params tmp = P;
-                if (set_value(d, &tmp, w->items[k], why, sizeof why) != 0) {
+                if (d != &TR_PDEF && set_value(d, &tmp, w->items[k], why, sizeof why) != 0) {
                     rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: %s", kv->file, kv->line,
                                        d->section, d->key, why);
                     goto out_rc;
                 }
             }
         } else {
-            if (set_value(d, &P, kv->value, why, sizeof why) != 0) {
+            if (d != &TR_PDEF && set_value(d, &P, kv->value, why, sizeof why) != 0) {
                 rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s.%s: %s", kv->file, kv->line,
                                  d->section, d->key, why);
                 goto out_rc;
@@ -708,7 +728,8 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
             cs->nover++;
         }
         for (int k = 0; k < nsw; k++) {
-            set_value(sw[k].d, &cs->P, sw[k].items[idx[k]], why, sizeof why);
+            if (sw[k].d != &TR_PDEF)
+                set_value(sw[k].d, &cs->P, sw[k].items[idx[k]], why, sizeof why);
             if (len < sizeof cs->id)
                 len += (size_t)snprintf(cs->id + len, sizeof cs->id - len, "_%s",
                                         sw[k].items[idx[k]]);
@@ -725,7 +746,9 @@ static int expand_group(scenario *s, const char *group, const char *case_sec, co
                 }
                 goto out_rc;
             }
-            cs->over_key[cs->nover] = sl_aprintf("%s.%s", sw[k].d->section, sw[k].d->key);
+            cs->over_key[cs->nover] = sw[k].d == &TR_PDEF
+                                          ? sl_strdup(sw[k].kv->key)
+                                          : sl_aprintf("%s.%s", sw[k].d->section, sw[k].d->key);
             cs->over_val[cs->nover] = sl_strdup(sw[k].items[idx[k]]);
             cs->nover++;
         }
@@ -763,11 +786,15 @@ static int check_case(const scenario *s, const sc_case *c, sl_err *e)
     const sc_params *P = &c->P;
     char w[256];
     if (s->trans) {
-        /* a transmission: its drive replaces the study's shift keys */
-        const struct tr_desc *t = s->trans;
+        /* a transmission: its drive replaces the study's shift keys; the
+        ** case's transmission keys are parsed (and checked) here */
+        int own = 0;
+        struct tr_desc *t = tr_for_case(s, c, &own, e);
+        if (!t) return -1;
         double last = 0;
         for (int k = 0; k < t->nshifts; k++)
             last = t->shift[k].start + 1.2 * t->shift[k].duration;
+        if (own) tr_free(&t);
         if (last >= P->sim.end) {
             sc_where(s, "drive", "shifts", w, sizeof w);
             return sl_seterr(e, SL_EXIT_INPUT, "%sdrive.shifts: case %s: the last shift (with its "

@@ -113,6 +113,7 @@ static const tkey KEYS[] = {
     {"element.NAME", "tau_s", "0", "s", "first-order pressure (torque) lag; 0 = none", 0},
     {"element.NAME", "ko", "1e6", "N*m/rad", "one-way clutch stiffness", 0},
     {"element.NAME", "co", "40", "N*m*s/rad", "one-way clutch damping", 0},
+    {"element.NAME", "friction_factor", "1", "", "actual / design friction coefficient: scales every torque the element transmits for a commanded capacity (the scheduler plans with 1; for robustness studies)", 0},
     {"element.NAME", "capacity_schedule", "", "N*m", "TIME:CAPACITY, ... an explicit capacity table; the element then takes no part in the shift scheduler", 0},
     {"gears", "GEAR", "", "", "R, 1, 2, ... = the engaged elements of that gear, e.g. `1 = A, B, C`", 0},
     {"drive", "launch_gear", "1", "", "gear at t = 0", 0},
@@ -714,6 +715,7 @@ static int parse_elements(pctx *P)
         if (num(P, secs[i], "tau_s", 0, 0, 10, &E->tau_s) != 0) return -1;
         if (num(P, secs[i], "ko", 1e6, 1, 1e10, &E->ko) != 0) return -1;
         if (num(P, secs[i], "co", 40, 0, 1e6, &E->co) != 0) return -1;
+        if (num(P, secs[i], "friction_factor", 1, 0.2, 5, &E->mu_factor) != 0) return -1;
         const sc_kv *ck = get(P, secs[i], "capacity_schedule");
         if (ck) {
             if (E->type == TR_OWC) return fail_kv(P, ck, "a one-way clutch has no capacity");
@@ -1327,4 +1329,103 @@ void tr_free(tr_desc **t)
     if (!t || !*t) return;
     free(*t);
     *t = NULL;
+}
+
+/* ---- keys a case or a study may vary -------------------------------------- */
+
+static int is_structural(const char *g, const char *key)
+{
+    static const char *const S[][2] = {
+        {"gearset.NAME", "type"}, {"shaft.NAME", "members"}, {"element.NAME", "type"},
+        {"element.NAME", "between"}, {"element.NAME", "capacity_schedule"},
+        {"drive", "shifts"}, {"drive", "launch_gear"}, {"drive", "input"},
+        {"drive", "torque_profile"}};
+    for (size_t i = 0; i < sizeof S / sizeof S[0]; i++)
+        if (strcmp(S[i][0], g) == 0 && strcmp(S[i][1], key) == 0) return 1;
+    return 0;
+}
+
+int tr_key_check(const tr_desc *t, const char *sectkey, char *h, size_t n)
+{
+    if (n) h[0] = 0;
+    const char *dot = strrchr(sectkey, '.');
+    if (!dot || dot == sectkey) return 0;
+    char sec[128];
+    snprintf(sec, sizeof sec, "%.*s", (int)(dot - sectkey), sectkey);
+    const char *key = dot + 1;
+    if (strncmp(sec, "shift.", 6) == 0) {
+        char *end;
+        long k = strtol(sec + 6, &end, 10);
+        if (end == sec + 6 || *end) return 0;
+        if (k < 1 || k > t->nshifts) {
+            snprintf(h, n, ": the drive has shifts 1..%d", t->nshifts);
+            return -1;
+        }
+        static const char *const SK[] = {"start_s", "duration_s"};
+        if (strcmp(key, SK[0]) == 0 || strcmp(key, SK[1]) == 0) return 1;
+        char hh[96];
+        suggest(key, SK, 2, hh, sizeof hh);
+        if (hh[0]) snprintf(h, n, " (did you mean %s.%s?)", sec, strstr(hh, "_s?") ? (strstr(hh, "start") ? "start_s" : "duration_s") : "");
+        return 0;
+    }
+    if (strcmp(sec, "gears") == 0 || strcmp(sec, "transmission") == 0) {
+        snprintf(h, n, ": [%s] is the transmission's structure and cannot vary by case", sec);
+        return -1;
+    }
+    const char *g = generic(sec);
+    int kindbit = 0;
+    if (g != sec) {
+        /* the named gearset, element or shaft must exist */
+        const char *nm = sec + strlen(g) - 4, *names[TR_MAX_SHAFTS];
+        int nn = 0, found = 0;
+        if (strncmp(g, "gearset.", 8) == 0) {
+            for (int i = 0; i < t->nsets; i++) {
+                names[nn++] = t->set[i].name;
+                if (strcmp(t->set[i].name, nm) == 0) found = 1, kindbit = 1 << t->set[i].type;
+            }
+        } else if (strncmp(g, "element.", 8) == 0) {
+            for (int i = 0; i < t->nelems; i++) {
+                names[nn++] = t->elem[i].name;
+                if (strcmp(t->elem[i].name, nm) == 0) found = 1;
+            }
+        } else {
+            for (int i = 0; i < t->nshafts; i++) {
+                names[nn++] = t->shaft[i].name;
+                if (strcmp(t->shaft[i].name, nm) == 0) found = 1;
+            }
+        }
+        if (!found) {
+            char hh[96];
+            suggest(nm, names, nn, hh, sizeof hh);
+            snprintf(h, n, ": the transmission has no %.*s '%s'%s", (int)(strlen(g) - 5), g, nm,
+                     hh);
+            return -1;
+        }
+    } else if (strcmp(sec, "drive") != 0 && strcmp(sec, "vehicle") != 0) {
+        return 0;
+    } else if (strcmp(sec, "vehicle") == 0 && !t->veh.present) {
+        snprintf(h, n, ": the transmission has no [vehicle] (adding one changes its outputs)");
+        return -1;
+    }
+    const char *names[NKEYS];
+    int nn = 0;
+    for (int i = 0; i < NKEYS; i++)
+        if (strcmp(KEYS[i].sect, g) == 0 && (!kindbit || (KEYS[i].kinds & kindbit))) {
+            names[nn++] = KEYS[i].key;
+            if (strcmp(KEYS[i].key, key) == 0) {
+                if (is_structural(g, key)) {
+                    snprintf(h, n, ": %s.%s is the transmission's structure and cannot vary by "
+                             "case%s", sec, key, strcmp(key, "shifts") == 0
+                             ? " (vary shift.N.start_s or shift.N.duration_s)" : "");
+                    return -1;
+                }
+                return 1;
+            }
+        }
+    char hh[96];
+    suggest(key, names, nn, hh, sizeof hh);
+    /* " (did you mean X?)" -> " (did you mean sec.X?)" */
+    size_t L = strlen(hh);
+    if (L > 17) snprintf(h, n, " (did you mean %s.%.*s?)", sec, (int)(L - 17), hh + 15);
+    return 0;
 }

@@ -81,6 +81,7 @@ typedef struct tr_element {
     int type;
     int a, b;                 /* shafts; b = -1 for the housing */
     double capacity, kf, peak, fill_s, tau_s, ko, co;
+    double mu_factor;         /* friction_factor: actual / design friction coefficient */
     sl_sig schedule;          /* capacity_schedule (when has_schedule): replaces the scheduler */
     int has_schedule;
     tr_where at;
@@ -180,6 +181,33 @@ const char *tr_elem_type_name(int type);
 const char *tr_order_name(int order);
 void tr_shift_class(const tr_shift *S, char *buf, size_t n);
 /* Local member index of a wheel's carrier etc.: TR_G_* of local member i. */
+
+/* ---- cases and studies (trans_case.c) -------------------------------------
+** A [case.*] section, a --set of a case key or a study's [vary] may change
+** the numbers of a transmission: a key of an existing [gearset.NAME],
+** [element.NAME] or [shaft.NAME], of [drive] or of [vehicle] (when present),
+** and shift.N.start_s / shift.N.duration_s for shift N (1-based) of
+** drive.shifts. Keys that change the structure (type, members, between,
+** capacity_schedule, the gear table, drive.shifts, launch_gear, input,
+** torque_profile, [transmission]) cannot be varied. */
+
+/* 1: sectkey is such a key of t; 0: not a transmission key (h gets a
+** " (did you mean X?)" hint or ""); -1: a transmission key that cannot be
+** varied (h gets ": reason"). */
+int tr_key_check(const tr_desc *t, const char *sectkey, char *h, size_t n);
+
+/* The description of s with n overrides keys[i] = vals[i] applied, parsed and
+** checked as tr_parse does; where[i] (or NULL) gives the file:line of each
+** override for messages. NULL with e. Free with tr_free. */
+tr_desc *tr_parse_over(const struct scenario *s, int n, const char *const *keys,
+                       const char *const *vals, const char *const *wfile, const int *wline,
+                       sl_err *e);
+
+struct sc_case;
+/* The description of case c: s->trans when none of c's overrides is a
+** transmission key (*own = 0), else a new one (*own = 1; free with
+** tr_free). NULL with e (file:line of the case key). */
+tr_desc *tr_for_case(const struct scenario *s, const struct sc_case *c, int *own, sl_err *e);
 
 /* `shiftlab check SCENARIO --json`: one JSON object (see issue 14 item 3). */
 void tr_json(const tr_desc *t, sl_buf *out);

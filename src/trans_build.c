@@ -36,7 +36,7 @@ double trb_capacity(const trb_claw *c, double t, double w, double z)
     }
     if (cap < 0) cap = 0;
     if (cap > c->cap_max) cap = c->cap_max;
-    return cap;
+    return c->mu > 0 ? c->mu * cap : cap;
 }
 
 static double cl_target(const bg_law *L, double t, double w, const double *z)
@@ -792,6 +792,7 @@ int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
             c->base.state_names[0] = "slip_hold";
             c->base.zscale[0] = 1.0 / E->kf;
             c->cap_max = E->capacity;
+            c->mu = E->mu_factor;
             law = &c->base;
         }
         snprintf(buf, sizeof buf, "%s", E->name);

@@ -51,6 +51,7 @@ typedef struct trb_claw {
     double r1[TRB_MAXWIN];    /* reference at t1 (0: the oncoming's slip falls to zero;
                               ** an offgoing element's slip rises to r1) */
     double cap_max;
+    double mu;                /* friction_factor: scales the commanded torque (0 = 1) */
 } trb_claw;
 
 typedef struct trb_phase {

@@ -450,7 +450,21 @@ static void metrics_json(sl_buf *b, const sc_case *c, const tr_model *M, const t
 int trun_case(const scenario *s, const sc_case *c, const char *case_dir, trun_result *res,
               void (*row_cb)(void *ctx, const double *row, int ncols), void *ctx, sl_err *e)
 {
-    const tr_desc *t = s->trans;
+    int own = 0;
+    tr_desc *t = tr_for_case(s, c, &own, e);
+    if (!t) {
+        memset(res, 0, sizeof *res);
+        return -1;
+    }
+    int rc = trun_case_desc(s, t, c, case_dir, res, row_cb, ctx, e);
+    if (own) tr_free(&t);
+    return rc;
+}
+
+int trun_case_desc(const scenario *s, const tr_desc *t, const sc_case *c, const char *case_dir,
+                   trun_result *res, void (*row_cb)(void *ctx, const double *row, int ncols),
+                   void *ctx, sl_err *e)
+{
     memset(res, 0, sizeof *res);
     tr_model *M = sl_calloc(1, sizeof *M);
     if (trb_build(t, M, e) != 0) {

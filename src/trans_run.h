@@ -50,6 +50,12 @@ typedef struct trun_result {
 int trun_case(const scenario *s, const sc_case *c, const char *case_dir, trun_result *r,
               void (*row_cb)(void *ctx, const double *row, int ncols), void *ctx, sl_err *e);
 
+/* The same with the description t (the case's transmission: tr_for_case,
+** or a study sample's tr_parse_over), which must outlive the call. */
+int trun_case_desc(const scenario *s, const tr_desc *t, const sc_case *c, const char *case_dir,
+                   trun_result *r, void (*row_cb)(void *ctx, const double *row, int ncols),
+                   void *ctx, sl_err *e);
+
 /* The trajectory column names of a transmission (heap array of heap
 ** strings; free with trun_columns_free, which accepts an empty list). */
 void trun_columns(const tr_desc *t, char ***names, int *n);
