@@ -1363,9 +1363,8 @@ int tr_key_check(const tr_desc *t, const char *sectkey, char *h, size_t n)
         }
         static const char *const SK[] = {"start_s", "duration_s"};
         if (strcmp(key, SK[0]) == 0 || strcmp(key, SK[1]) == 0) return 1;
-        char hh[96];
-        suggest(key, SK, 2, hh, sizeof hh);
-        if (hh[0]) snprintf(h, n, " (did you mean %s.%s?)", sec, strstr(hh, "_s?") ? (strstr(hh, "start") ? "start_s" : "duration_s") : "");
+        int d0 = sl_edit_distance(key, SK[0]), d1 = sl_edit_distance(key, SK[1]);
+        if (d0 <= 3 || d1 <= 3) snprintf(h, n, " (did you mean %s.%s?)", sec, SK[d1 < d0]);
         return 0;
     }
     if (strcmp(sec, "gears") == 0 || strcmp(sec, "transmission") == 0) {
