@@ -12,6 +12,8 @@
 #include <string.h>
 
 #include "netrun.h"
+#include "trans.h"
+#include "trans_run.h"
 #include "sobol.h"
 
 int study_present(const scenario *s)
@@ -293,6 +295,72 @@ double st_gb_metric(int k, const run_metrics *m, const sc_case *c)
     }
 }
 
+/* ---- transmission metrics ------------------------------------------------------------
+** Per shift N (1-based, in drive.shifts order): shift.N.FIELD; of the run:
+** energy.residual_pct, energy.motor_work_J, gears.max_deviation_pct (the worst
+** steady-ratio deviation between the shifts). In study.metrics, shift.*.FIELD
+** stands for every shift. */
+
+static const char *const TR_SHIFT_METRICS[] = {
+    "lockup_s", "duration_s", "lockup_error_pct", "torque_phase_s", "inertia_phase_s",
+    "overshoot_pct", "torque_hole_pct", "peak_jerk", "friction_energy_J", NULL};
+static const char *const TR_RUN_METRICS[] = {"energy.residual_pct", "energy.motor_work_J",
+                                             "gears.max_deviation_pct", NULL};
+
+double st_tr_metric(const st_metric *mt, const trun_result *r)
+{
+    if (mt->col < 0) {
+        double w = 0;
+        switch (mt->gb) {
+        case 0: return fabs(r->residual_pct);
+        case 1: return r->W_motor;
+        default:
+            for (int i = 0; i < r->nsteady; i++) w = fmax(w, r->st[i].err_pct);
+            return w;
+        }
+    }
+    if (mt->col >= r->nshifts) return NAN;
+    const trun_shift *S = &r->sh[mt->col];
+    double E = 0;
+    switch (mt->gb) {
+    case 0: return S->lockup;
+    case 1: return S->duration;
+    case 2: return 100 * (S->duration - S->designed) / S->designed;
+    case 3: return S->torque_phase;
+    case 4: return S->inertia_phase;
+    case 5: return S->overshoot_pct;
+    case 6: return S->torque_hole_pct;
+    case 7: return S->peak_jerk;
+    default:
+        for (int e = 0; e < TR_MAX_ELEMS; e++) E += S->friction_J[e];
+        return E;
+    }
+}
+
+/* Parses a transmission metric name; 0 or -1. */
+static int tr_metric(const study *st, const char *name, st_metric *mt)
+{
+    for (int k = 0; TR_RUN_METRICS[k]; k++)
+        if (strcmp(name, TR_RUN_METRICS[k]) == 0) {
+            mt->kind = MK_TR;
+            mt->gb = k;
+            mt->col = -1;
+            return 0;
+        }
+    if (strncmp(name, "shift.", 6) != 0) return -1;
+    char *end;
+    long n = strtol(name + 6, &end, 10);
+    if (end == name + 6 || *end != '.' || n < 1 || n > st->s->trans->nshifts) return -1;
+    for (int k = 0; TR_SHIFT_METRICS[k]; k++)
+        if (strcmp(end + 1, TR_SHIFT_METRICS[k]) == 0) {
+            mt->kind = MK_TR;
+            mt->gb = k;
+            mt->col = (int)n - 1;
+            return 0;
+        }
+    return -1;
+}
+
 /* ---- parsing ------------------------------------------------------------------------ */
 
 static const char *const STUDY_KEYS[] = {"method", "samples", "seed", "metrics", "bands",
@@ -311,11 +379,24 @@ static void metric_hint(const study *st, const char *name, char *h, size_t n)
 {
     int best = 5;
     char cand[160], bestc[160] = "";
-    if (!st->netlist)
+    if (!st->netlist && !st->trans)
         for (int k = 0; k < st_gb_metric_count(); k++) {
             int e = sl_edit_distance(name, st_gb_metric_name(k));
             if (e < best) best = e, snprintf(bestc, sizeof bestc, "%s", st_gb_metric_name(k));
         }
+    if (st->trans) {
+        for (int k = 0; TR_RUN_METRICS[k]; k++) {
+            int e = sl_edit_distance(name, TR_RUN_METRICS[k]);
+            if (e < best) best = e, snprintf(bestc, sizeof bestc, "%s", TR_RUN_METRICS[k]);
+        }
+        for (int n1 = 0; n1 <= st->s->trans->nshifts; n1++)
+            for (int k = 0; TR_SHIFT_METRICS[k]; k++) {
+                if (n1) snprintf(cand, sizeof cand, "shift.%d.%s", n1, TR_SHIFT_METRICS[k]);
+                else snprintf(cand, sizeof cand, "shift.*.%s", TR_SHIFT_METRICS[k]);
+                int e = sl_edit_distance(name, cand);
+                if (e < best) best = e, snprintf(bestc, sizeof bestc, "%s", cand);
+            }
+    }
     static const char *const OPS[] = {"max", "min", "final", "mean"};
     for (int o = 0; o < 4; o++)
         for (int c = 1; c < st->ncols; c++) {
@@ -357,6 +438,17 @@ static int parse_metric(const study *st, const char *raw, st_metric *mt, char *m
                 return 0;
             }
         snprintf(msg, n, "%s: unknown operation '%s' (max, min, final, mean)", raw, name);
+        return -1;
+    }
+    if (st->trans) {
+        if (tr_metric(st, name, mt) == 0) return 0;
+        char h[200];
+        metric_hint(st, raw, h, sizeof h);
+        snprintf(msg, n, "unknown metric '%s'%s; a transmission has shift.N.FIELD (FIELD: "
+                 "lockup_s, duration_s, lockup_error_pct, torque_phase_s, inertia_phase_s, "
+                 "overshoot_pct, torque_hole_pct, peak_jerk, friction_energy_J; shift.*.FIELD "
+                 "for every shift), energy.residual_pct, energy.motor_work_J, "
+                 "gears.max_deviation_pct and OP(COLUMN)", raw, h);
         return -1;
     }
     if (!st->netlist)
@@ -425,6 +517,11 @@ static const char *ask_param(void *ctx, const char *name)
 static int setup_columns(study *st, asked *ask, sl_err *e)
 {
     const scenario *s = st->s;
+    if (s->trans) {
+        st->trans = 1;
+        trun_columns(s->trans, &st->cols, &st->ncols);
+        return 0;
+    }
     st->netlist_path = netrun_netlist_path(s);
     if (!st->netlist_path) {
         st->ncols = GB_NCOLS;
@@ -483,7 +580,31 @@ static int parse_vary(study *st, const asked *ask, sl_err *e)
                                  bi >= 0 && best <= 4 ? "?)" : "");
             continue;
         }
-        char h[200];
+        char h[300];
+        if (st->trans && strncmp(kv->key, "sim.", 4) != 0) {
+            /* a transmission: its own keys (and sim.*); the study gearbox's do nothing */
+            int r = tr_key_check(s->trans, kv->key, h, sizeof h);
+            if (r != 1)
+                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: vary.%s: %s%s", kv->file, kv->line,
+                                 kv->key, r < 0 ? "cannot be varied" : "unknown transmission key",
+                                 h);
+            in->is_tr = 1;
+            char v[64];
+            snprintf(v, sizeof v, "%.17g", typical(&in->d));
+            const char *keys[1] = {kv->key}, *vals[1] = {v}, *files[1] = {kv->file};
+            int lines[1] = {kv->line};
+            sl_err ae = {0};
+            tr_desc *t = tr_parse_over(s, 1, keys, vals, files, lines, &ae);
+            if (!t)
+                return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: vary.%s: the distribution's median %s "
+                                 "is refused: %s", kv->file, kv->line, kv->key, v, ae.msg);
+            tr_free(&t);
+            for (int k = 0; k < st->d - 1; k++)
+                if (strcmp(st->in[k].name, in->name) == 0)
+                    return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: vary.%s: varied twice", kv->file,
+                                     kv->line, kv->key);
+            continue;
+        }
         if (!sc_key_check(kv->key, h, sizeof h))
             return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: vary.%s: unknown key%s", kv->file,
                              kv->line, kv->key, h);
@@ -593,12 +714,34 @@ static int parse_metrics_bands(study *st, sl_err *e)
             return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: study.metrics: more than %d metrics",
                              kv->file, kv->line, ST_MAX_METRICS);
         }
-        for (int i = 0; i < n; i++)
+        for (int i = 0; i < n; i++) {
+            if (st->trans && strncmp(items[i], "shift.*.", 8) == 0) {
+                /* every shift of the drive */
+                for (int k = 1; k <= s->trans->nshifts; k++) {
+                    char nm[96];
+                    snprintf(nm, sizeof nm, "shift.%d.%s", k, items[i] + 8);
+                    if (add_metric(st, nm, kv, e) < 0) {
+                        free(buf);
+                        return -1;
+                    }
+                }
+                continue;
+            }
             if (add_metric(st, items[i], kv, e) < 0) {
                 free(buf);
                 return -1;
             }
+        }
         free(buf);
+    } else if (st->trans) {
+        static const char *const D[] = {"duration_s", "torque_hole_pct", "peak_jerk", NULL};
+        for (int i = 0; D[i]; i++)
+            for (int k = 1; k <= s->trans->nshifts && st->m < ST_MAX_METRICS - 1; k++) {
+                char nm[96];
+                snprintf(nm, sizeof nm, "shift.%d.%s", k, D[i]);
+                add_metric(st, nm, &dflt, e);
+            }
+        add_metric(st, "energy.residual_pct", &dflt, e);
     } else if (!st->netlist) {
         static const char *const D[] = {"overshoot_pct", "peak_output_rad_s", "lockup_time_s",
                                         "settling_time_s", "peak_output_accel_rad_s2",

@@ -29,7 +29,7 @@
 
 enum { SD_UNIFORM, SD_NORMAL, SD_LOGNORMAL, SD_TRIANGULAR, SD_DISCRETE };
 enum { SM_GRID, SM_RANDOM, SM_LHS, SM_SOBOL };
-enum { MK_GB, MK_MAX, MK_MIN, MK_FINAL, MK_MEAN };
+enum { MK_GB, MK_MAX, MK_MIN, MK_FINAL, MK_MEAN, MK_TR };
 enum { REC_TODO = 0, REC_OK = 1, REC_FAILED = 2 };
 
 typedef struct st_dist {
@@ -42,6 +42,7 @@ typedef struct st_dist {
 typedef struct st_input {
     char name[96];       /* "section.key" or "param.NAME" */
     int is_param;
+    int is_tr;           /* a transmission key (trans.h, "cases and studies") */
     st_dist d;
     const char *file;
     int line;
@@ -49,7 +50,8 @@ typedef struct st_input {
 
 typedef struct st_metric {
     char name[96];
-    int kind;            /* MK_GB: gearbox metric gb; else an op on trajectory column col */
+    int kind;            /* MK_GB: gearbox metric gb; MK_TR: transmission metric gb of
+                         ** shift col (-1: of the run); else an op on trajectory column col */
     int gb, col;
 } st_metric;
 
@@ -90,6 +92,7 @@ struct study {
     double lim_value[ST_MAX_LIMITS];
     double p_exceed_max;
     int netlist;          /* a netlist model: columns from its outputs */
+    int trans;            /* a transmission description: its columns and shift metrics */
     char *netlist_path;
     int ncols;            /* trajectory columns (time first) */
     char **cols;
@@ -100,6 +103,11 @@ struct study {
 int st_gb_metric_count(void);
 const char *st_gb_metric_name(int k);
 double st_gb_metric(int k, const run_metrics *m, const sc_case *c);
+
+/* Transmission metrics (study.c): shift.N.FIELD and the run's; the value of
+** metric mt from a transmission run. */
+struct trun_result;
+double st_tr_metric(const st_metric *mt, const struct trun_result *r);
 
 /* Fills the meta of a study for slice [lo, hi). */
 void st_meta_from_study(const study *st, long lo, long hi, int k, int n, st_meta *m);

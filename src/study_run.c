@@ -19,6 +19,8 @@
 
 #include "matfile.h"
 #include "netrun.h"
+#include "trans.h"
+#include "trans_run.h"
 
 /* ---- the record file's header ----------------------------------------------------- */
 
@@ -186,7 +188,7 @@ static void acc_row(case_acc *a, const double *row)
     double t = row[0];
     for (int k = 0; k < st->m; k++) {
         const st_metric *mt = &st->met[k];
-        if (mt->kind == MK_GB) continue;
+        if (mt->kind == MK_GB || mt->kind == MK_TR) continue;
         double v = row[mt->col];
         switch (mt->kind) {
         case MK_MAX: if (a->opn[k] == 0 || v > a->opv[k]) a->opv[k] = v; break;
@@ -214,6 +216,47 @@ static void acc_row(case_acc *a, const double *row)
 }
 
 static void gb_row(void *ctx, const double *row) { acc_row(ctx, row); }
+
+static void tr_row(void *ctx, const double *row, int ncols)
+{
+    (void)ncols;
+    acc_row(ctx, row);
+}
+
+/* A transmission case of the study: the base case's transmission keys and
+** the sample's varied ones applied to the description (trans_case.c), run in
+** memory (or into dir, which then gets trajectory.csv, metrics.json and
+** scenario.ini from trans_run.c). Returns 0 or -1 with e. */
+static int run_trans(const study *st, const sc_case *base, const sc_case *c, const double *x,
+                     int varied, const char *dir, case_acc *a, trun_result *r, sl_err *e)
+{
+    const scenario *s = st->s;
+    const char *keys[SC_MAX_OVER + ST_MAX_INPUTS], *vals[SC_MAX_OVER + ST_MAX_INPUTS];
+    char vbuf[ST_MAX_INPUTS][40];
+    int n = 0;
+    for (int k = 0; k < base->nover; k++) {
+        char h[4];
+        if (tr_key_check(s->trans, base->over_key[k], h, sizeof h) != 1) continue;
+        keys[n] = base->over_key[k];
+        vals[n++] = base->over_val[k];
+    }
+    for (int k = 0; k < st->d && varied; k++) {
+        if (!st->in[k].is_tr) continue;
+        snprintf(vbuf[k], sizeof vbuf[k], "%.17g", x[k]);
+        keys[n] = st->in[k].name;
+        vals[n++] = vbuf[k];
+    }
+    const tr_desc *t = s->trans;
+    tr_desc *own = NULL;
+    if (n > 0) {
+        own = tr_parse_over(s, n, keys, vals, NULL, NULL, e);
+        if (!own) return -1;
+        t = own;
+    }
+    int rc = trun_case_desc(s, t, c, dir, r, tr_row, a, e);
+    tr_free(&own);
+    return rc;
+}
 
 typedef struct nl_row_ctx {
     case_acc *a;
@@ -269,10 +312,10 @@ static void run_case(const study *st, long idx, const st_meta *meta, unsigned ch
         char v[40];
         snprintf(v, sizeof v, "%.17g", x[k]);
         if (st->in[k].is_param) snprintf(po.val[k], sizeof po.val[k], "%s", v);
-        else rc = sc_apply(&c->P, st->in[k].name, v, &e);
+        else if (!st->in[k].is_tr) rc = sc_apply(&c->P, st->in[k].name, v, &e);
     }
     if (rc == 0 && c->P.gb.t_shift + c->P.gb.d_shift * (1 + c->P.gb.hold_margin) >= c->P.sim.end &&
-        !st->netlist)
+        !st->netlist && !st->trans)
         rc = sl_seterr(&e, SL_EXIT_INPUT, "the shift does not end before sim.end");
     case_acc a;
     memset(&a, 0, sizeof a);
@@ -287,7 +330,9 @@ static void run_case(const study *st, long idx, const st_meta *meta, unsigned ch
         if (sl_mkdirs_in(outdir, rel, &e) == 0) {
             dir = sl_aprintf("%s/%s", outdir, rel);
             char *p = sl_aprintf("%s/trajectory.csv", dir);
-            if (sl_atomic_open(&at, p, &e) == 0) {
+            if (st->trans) {
+                /* trans_run.c writes the case's files */
+            } else if (sl_atomic_open(&at, p, &e) == 0) {
                 a.csv = at.fp;
                 a.ncsv = st->ncols;
                 for (int i = 0; i < st->ncols; i++)
@@ -298,7 +343,12 @@ static void run_case(const study *st, long idx, const st_meta *meta, unsigned ch
         free(rel);
     }
     run_metrics *rm = sl_calloc(1, sizeof *rm);
-    if (rc == 0 && !st->netlist) {
+    trun_result *tres = NULL;
+    if (rc == 0 && st->trans) {
+        tres = sl_calloc(1, sizeof *tres);
+        const sc_case *base = &s->cases[grid_sweep && idx >= 0 ? idx : 0];
+        rc = run_trans(st, base, c, x, idx >= 0, dir, &a, tres, &e);
+    } else if (rc == 0 && !st->netlist) {
         rc = run_case_mem(c, rm, gb_row, &a, &e);
     } else if (rc == 0) {
         nl_model *m = nl_load(st->netlist_path, over_param, &po, &e);
@@ -316,6 +366,7 @@ static void run_case(const study *st, long idx, const st_meta *meta, unsigned ch
         for (int k = 0; k < st->m; k++) {
             const st_metric *mt = &st->met[k];
             if (mt->kind == MK_GB) y[k] = st_gb_metric(mt->gb, rm, c);
+            else if (mt->kind == MK_TR) y[k] = st_tr_metric(mt, tres);
             else if (a.opn[k] == 0) y[k] = NAN;
             else y[k] = mt->kind == MK_MEAN ? a.opv[k] / (double)a.opn[k] : a.opv[k];
         }
@@ -352,6 +403,7 @@ static void run_case(const study *st, long idx, const st_meta *meta, unsigned ch
     }
     free(dir);
     free(rm);
+    free(tres);
     free(c);
 }
 
