@@ -5,6 +5,8 @@
 */
 #include "study_fig.h"
 
+#include "trans.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -300,6 +302,63 @@ static void num(sl_buf *b, double v, const char *fmt)
     else sl_buf_printf(b, fmt, v);
 }
 
+/* A transmission study's per-shift metrics (shift.N.FIELD) as one table: a
+** row per shift, per field the nominal value and the p05 - p95 range. */
+static void shift_spread(const tr_desc *t, const study_summary *S, sl_buf *h)
+{
+    char fields[16][64];
+    int nf = 0;
+    for (int m = 0; m < S->nmetrics; m++) {
+        int k, off = 0;
+        if (sscanf(S->metric[m].name, "shift.%d.%n", &k, &off) != 1 || off == 0) continue;
+        const char *f = S->metric[m].name + off;
+        if (strlen(f) >= sizeof fields[0]) continue;
+        int seen = 0;
+        for (int i = 0; i < nf; i++) seen |= strcmp(fields[i], f) == 0;
+        if (!seen && nf < 16) snprintf(fields[nf++], sizeof fields[0], "%s", f);
+    }
+    if (nf == 0) return;
+    sl_buf_puts(h, "<h3>Per-shift spread</h3>\n<p>Each shift's metrics over the cases: the "
+                "nominal value, then the 5th to 95th percentile.</p>\n<table>\n<thead><tr>"
+                "<th>shift</th><th>class, order</th>");
+    for (int i = 0; i < nf; i++) {
+        sl_buf_puts(h, "<th>");
+        esc(h, fields[i]);
+        sl_buf_puts(h, "</th>");
+    }
+    sl_buf_puts(h, "</tr></thead>\n<tbody>\n");
+    for (int k = 0; k < t->nshifts; k++) {
+        const tr_shift *T = &t->shift[k];
+        char cls[48];
+        tr_shift_class(T, cls, sizeof cls);
+        sl_buf_printf(h, "<tr><td>%d: ", k + 1);
+        esc(h, t->gear[T->from].name);
+        sl_buf_puts(h, "→");
+        esc(h, t->gear[T->to].name);
+        sl_buf_printf(h, "</td><td>%s, %s</td>", cls, tr_order_name(T->order));
+        for (int i = 0; i < nf; i++) {
+            char nm[sizeof fields[0] + 24];
+            snprintf(nm, sizeof nm, "shift.%d.%.63s", k + 1, fields[i]);
+            const study_metric_sum *M = NULL;
+            for (int m = 0; m < S->nmetrics && !M; m++)
+                if (strcmp(S->metric[m].name, nm) == 0) M = &S->metric[m];
+            sl_buf_puts(h, "<td>");
+            if (M) {
+                double nv = fabs(M->nominal) < 1e-9 ? 0 : M->nominal; /* no -5.6e-14 */
+                num(h, nv, "%.4g");
+                sl_buf_puts(h, " (");
+                num(h, M->p05, "%.4g");
+                sl_buf_puts(h, " – ");
+                num(h, M->p95, "%.4g");
+                sl_buf_puts(h, ")");
+            }
+            sl_buf_puts(h, "</td>");
+        }
+        sl_buf_puts(h, "</tr>\n");
+    }
+    sl_buf_puts(h, "</tbody>\n</table>\n");
+}
+
 void study_report_html(const scenario *s, const study_summary *S, sl_buf *h)
 {
     sl_buf_printf(h, "<p>A <strong>%s</strong> design of %ld cases (%ld ran, %ld failed) around "
@@ -344,6 +403,7 @@ void study_report_html(const scenario *s, const study_summary *S, sl_buf *h)
         }
         sl_buf_puts(h, "</tbody>\n</table>\n");
     }
+    if (s->trans) shift_spread(s->trans, S, h);
     sl_buf_puts(h, "<h3>Metrics over the cases</h3>\n<p>Quantiles from fixed-bin histograms "
                 "(65 536 bins between the exact extremes).</p>\n<table>\n<thead><tr><th>metric"
                 "</th><th>n</th><th>failed</th><th>nominal</th><th>mean</th><th>std</th><th>min"
