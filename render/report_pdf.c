@@ -18,6 +18,7 @@
 
 #include "rlayout.h"
 #include "tmpl.h"
+#include "trans_report.h"
 
 #define MAXSEC 64
 
@@ -252,9 +253,44 @@ static void verdicts(doc *D)
     }
 }
 
+/* A transmission's section 2: the per-shift scorecard of every case that ran
+** (render/trans_report.c reads each case's metrics.json). */
+static void scorecards(doc *D)
+{
+    rl *L = &D->L;
+    const scenario *s = D->in->s;
+    section(D, "2. Transmission: shift scorecard", 0);
+    rl_para(L, "One row per shift of the drive: the offgoing and oncoming elements from the gear "
+               "table; the phase order from the shift's class (power-on upshifts and power-off "
+               "downshifts hand the torque over first, power-on downshifts and power-off upshifts "
+               "change the input speed first); lock-up when the oncoming element stays locked and "
+               "the offgoing one has let go; torque overshoot and hole of the output shaft torque "
+               "against its levels after and before the shift; the friction energy of all "
+               "elements during the shift. Rows in red lock up 5 % or more away from the designed "
+               "duration. index.html has the ratio tables and the schematic.", RL_SANS, 9, 4);
+    for (int c = 0; c < s->ncases; c++) {
+        char h[200];
+        snprintf(h, sizeof h, "case %s", s->cases[c].id);
+        rl_heading(L, h, 10.5, 90);
+        if (!D->in->res[c].ok) {
+            rl_para(L, "FAILED (see section 4)", RL_BOLD, 9, 6);
+            continue;
+        }
+        char *p = sl_aprintf("%s/cases/%s/metrics.json", D->in->outdir, s->cases[c].id);
+        sl_err e = {0};
+        if (trrep_scorecard_rl(L, s->trans, p, 7, &e) < 0) rl_para(L, e.msg, RL_ITALIC, 8, 6);
+        free(p);
+        L->y += 6;
+    }
+}
+
 static void study(doc *D)
 {
     rl *L = &D->L;
+    if (D->in->s->trans) {
+        scorecards(D);
+        return;
+    }
     const tmpl_val *S = tmpl_get(D->d, "study");
     section(D, "2. Comparison with the study", 0);
     rl_para(L, "Each number the study's text gives, with ours from the same case, the difference "

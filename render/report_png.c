@@ -19,6 +19,7 @@
 
 #include "refresult.h"
 #include "rlayout.h"
+#include "trans_report.h"
 #include "tmpl.h"
 
 typedef struct page {
@@ -145,6 +146,29 @@ static void main_table(rl *L, const report_in *in, const tmpl_val *d, double siz
         free(cells);
         free(buf);
         free(sv);
+        return;
+    }
+    if (in->s->trans) {
+        /* a transmission: the main case's per-shift scorecard */
+        int mc = sc_main_case(in->s);
+        char t[200];
+        snprintf(t, sizeof t, "Shift scorecard (case %s)", in->s->cases[mc].id);
+        rl_text_at(L, L->left, L->y, rl_width(L), t, RL_BOLD, size * 1.45, RL_LEFT, 0, 1, NAVY);
+        L->y += size * 2.1;
+        char *mp = sl_aprintf("%s/cases/%s/metrics.json", in->outdir, in->s->cases[mc].id);
+        sl_err e = {0};
+        int drawn = in->res[mc].ok ? trrep_scorecard_rl(L, in->s->trans, mp, size * 0.92, &e) : -1;
+        free(mp);
+        if (drawn < 0) {
+            rl_text_at(L, L->left, L->y, rl_width(L), in->res[mc].ok ? e.msg : "case failed",
+                       RL_ITALIC, size, RL_LEFT, 0, 1, GREY);
+            L->y += size * 1.6;
+        } else if (drawn < in->s->trans->nshifts) {
+            snprintf(b, sizeof b, "... %d more shifts in index.html", in->s->trans->nshifts - drawn);
+            rl_text_at(L, L->left, L->y - size * 0.6, rl_width(L), b, RL_ITALIC, size, RL_LEFT, 0,
+                       1, GREY);
+            L->y += size * 1.2;
+        }
         return;
     }
     /* per-case metrics */

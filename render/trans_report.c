@@ -369,7 +369,8 @@ static void scorecard(const tr_desc *t, const char *id, const char *path, sl_buf
             {"overshoot_pct", "output torque overshoot (%)", "%.1f"},
             {"torque_hole_pct", "torque hole (%)", "%.1f"}, {"peak_jerk", "peak jerk", "%.3g"}};
         int nc = (int)(sizeof C / sizeof C[0]);
-        sl_buf_puts(b, "<table class=\"compact\">\n<thead><tr><th>shift</th><th>off → on</th>");
+        sl_buf_puts(b, "<table class=\"compact\">\n<thead><tr><th>shift</th><th>off → on</th>"
+                       "<th>class, order</th>");
         for (int c = 0; c < nc; c++) sl_buf_printf(b, "<th>%s</th>", C[c].head);
         sl_buf_puts(b, "<th>friction energy (J)</th></tr></thead>\n<tbody>\n");
         for (size_t i = 0; i < sh->n && (int)i < t->nshifts; i++) {
@@ -383,7 +384,11 @@ static void scorecard(const tr_desc *t, const char *id, const char *path, sl_buf
             esc(b, t->elem[S->off].name);
             sl_buf_puts(b, " → ");
             esc(b, t->elem[S->on].name);
-            sl_buf_puts(b, "</td>");
+            char cls[40];
+            tr_shift_class(S, cls, sizeof cls);
+            sl_buf_printf(b, "</td><td>%s, %s</td>", cls,
+                          S->order == TR_INERTIA_FIRST ? "inertia phase first"
+                                                       : "torque phase first");
             for (int c = 0; c < nc; c++) {
                 double v = NAN;
                 json_get_num(r, C[c].key, &v);
@@ -461,9 +466,15 @@ int trrep_html(const scenario *s, const run_case_result *res, const char *outdir
     }
     tables(t, b);
     sl_buf_puts(b, "<h3>Shifts: steady ratios and scorecard</h3>\n<p>Each shift's offgoing and "
-                   "oncoming elements come from the gear table; lock-up is the first sample after "
-                   "which the oncoming slip stays below 0.5 rad/s; the torque phase ends when the "
-                   "offgoing element lets go; torque overshoot and hole are of the output shaft "
+                   "oncoming elements come from the gear table, the phase order from the shift's "
+                   "class: power-on upshifts and power-off downshifts hand the torque over first "
+                   "(the torque phase ends when the offgoing element lets go), power-on "
+                   "downshifts (kickdown) and power-off upshifts let the offgoing element slip "
+                   "first so the input reaches the new synchronous speed (the inertia phase ends "
+                   "when the oncoming slip falls below 0.5 rad/s), then hand the torque over. "
+                   "Lock-up is the first sample after which the oncoming slip stays below "
+                   "0.5 rad/s and the offgoing element carries less than 1 % of its largest "
+                   "torque of the shift; torque overshoot and hole are of the output shaft "
                    "torque against its levels after and before the shift.</p>\n");
     for (int c = 0; c < s->ncases; c++) {
         if (!res[c].ok) continue;
@@ -473,4 +484,64 @@ int trrep_html(const scenario *s, const run_case_result *res, const char *outdir
     }
     (void)e;
     return 0;
+}
+
+/* ---- the scorecard as a laid-out table (PDF, PNG) ----------------------------- */
+
+int trrep_scorecard_rl(rl *L, const tr_desc *t, const char *metrics_path, double size,
+                       sl_err *e)
+{
+    json *j = json_read(metrics_path, e);
+    if (!j) return -1;
+    const json *sh = json_get(j, "shifts");
+    int n = sh && sh->type == JSON_ARR ? (int)sh->n : 0;
+    if (n > t->nshifts) n = t->nshifts;
+    enum { NC = 11 };
+    static const char *H[NC] = {"shift", "off → on", "order", "lock-up s", "duration s",
+                                "torque ph. s", "inertia ph. s", "oversh. %", "torque hole %",
+                                "peak jerk", "friction J"};
+    static const double F[NC] = {0.07, 0.08, 0.10, 0.08, 0.08, 0.09, 0.09, 0.09, 0.09, 0.11, 0.12};
+    static const struct { const char *key, *fmt; } V[] = {
+        {"lockup_s", "%.3f"}, {"duration_s", "%.3f"}, {"torque_phase_s", "%.3f"},
+        {"inertia_phase_s", "%.3f"}, {"overshoot_pct", "%.1f"}, {"torque_hole_pct", "%.1f"},
+        {"peak_jerk", "%.3g"}};
+    const char **cells = sl_calloc((size_t)n * NC + 1, sizeof *cells);
+    char (*buf)[64] = sl_calloc((size_t)n * NC + 1, sizeof *buf);
+    int *sv = sl_calloc((size_t)n + 1, sizeof *sv);
+    for (int i = 0; i < n; i++) {
+        const json *r = sh->vals[i];
+        const tr_shift *S = &t->shift[i];
+        char (*c)[64] = buf + (size_t)i * NC;
+        snprintf(c[0], 64, "%s→%s", t->gear[S->from].name, t->gear[S->to].name);
+        snprintf(c[1], 64, "%s → %s", t->elem[S->off].name, t->elem[S->on].name);
+        const char *o = json_get_str(r, "order");
+        snprintf(c[2], 64, "%s", o && strcmp(o, "inertia_first") == 0 ? "inertia first"
+                                 : "torque first");
+        for (int k = 0; k < 7; k++) {
+            double v = NAN;
+            json_get_num(r, V[k].key, &v);
+            if (isfinite(v)) snprintf(c[3 + k], 64, V[k].fmt, v);
+            else snprintf(c[3 + k], 64, "n/a");
+        }
+        const char *u = json_get_str(r, "peak_jerk_unit");
+        if (u) {
+            size_t l = strlen(c[9]);
+            snprintf(c[9] + l, 64 - l, " %s", u);
+        }
+        double E = 0;
+        const json *fe = json_get(r, "friction_energy_J");
+        for (size_t q = 0; fe && fe->type == JSON_OBJ && q < fe->n; q++)
+            if (fe->vals[q]->type == JSON_NUM) E += fe->vals[q]->num;
+        snprintf(c[10], 64, "%.0f", E);
+        double err = NAN;
+        json_get_num(r, "lockup_error_pct", &err);
+        sv[i] = fabs(err) < 5 ? 0 : 2;
+        for (int k = 0; k < NC; k++) cells[(size_t)i * NC + (size_t)k] = c[k];
+    }
+    int drawn = rl_table(L, NC, F, H, cells, n, sv, size);
+    free(cells);
+    free(buf);
+    free(sv);
+    json_free(&j);
+    return drawn;
 }

@@ -10,6 +10,7 @@
 #ifndef SL_TRANS_REPORT_H
 #define SL_TRANS_REPORT_H
 
+#include "rlayout.h"
 #include "run.h"
 #include "scenario.h"
 #include "trans.h"
@@ -22,5 +23,15 @@ int trrep_schematic(const tr_desc *t, const char *path, sl_err *e);
 ** URI, from the caller). Returns 0 or -1 with e. */
 int trrep_html(const scenario *s, const run_case_result *res, const char *outdir,
                const char *img, sl_buf *html, sl_err *e);
+
+/* The per-shift scorecard of one case for the PDF and PNG reports: a table
+** at L's cursor, one row per shift (from -> to, offgoing -> oncoming
+** element, phase order, lock-up, duration, torque and inertia phase,
+** overshoot, torque hole, peak jerk, friction energy of all elements) read
+** from metrics_path (cases/CASE/metrics.json); a row is marked failed when
+** the shift locked up 5 % or more away from its duration. Returns the rows
+** drawn, or -1 with e when the file cannot be read. */
+int trrep_scorecard_rl(rl *L, const tr_desc *t, const char *metrics_path, double size,
+                       sl_err *e);
 
 #endif

@@ -16,6 +16,7 @@
 #include <cmocka.h>
 
 #include <ctype.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,6 +24,7 @@
 
 #include <cairo.h>
 
+#include "json.h"
 #include "testutil.h"
 #include "util.h"
 
@@ -109,6 +111,15 @@ static void squash(char *s)
             sp = 0;
         }
     }
+    *w = 0;
+}
+
+/* Removes all white space. */
+static void nospace(char *s)
+{
+    char *w = s;
+    for (char *r = s; *r; r++)
+        if (!isspace((unsigned char)*r)) *w++ = *r;
     *w = 0;
 }
 
@@ -297,6 +308,80 @@ static void test_png(void **st)
                            dir), 2);
 }
 
+/* A transmission report: section 2 of the PDF is the per-shift scorecard,
+** one row per shift of zf8hp_kickdown.ini with its from->to, elements,
+** phase order and the lock-up, phases, torque hole and jerk metrics.json
+** gives; report.png draws the same table in its upper half. */
+static void test_trans_scorecard(void **st)
+{
+    (void)st;
+    need_poppler();
+    int rc = tu_sh("%s report scenarios/transmissions/zf8hp_kickdown.ini -o %s/kd --pdf "
+                   "--no-animation --quiet 2>%s/kd.log", tu_tool(), dir, dir);
+    if (rc != 0) {
+        tu_sh("cat %s/kd.log >&2", dir);
+        fail_msg("report exit %d", rc);
+    }
+    /* pdftotext keeps the cells in row order but not every narrow space:
+    ** compare without white space */
+    char *t = cmd_out("pdftotext %s/kd/report.pdf -", dir);
+    nospace(t);
+    const char *sec = strstr(t, "2.Transmission:shiftscorecardOnerowpershift");
+    if (!sec) fail_msg("no scorecard section in: %.600s", t);
+    const char *end = strstr(sec, "3.Figures");
+    assert_non_null(end);
+    char path[160];
+    snprintf(path, sizeof path, "%s/kd/cases/baseline/metrics.json", dir);
+    sl_err e = {0};
+    json *j = json_read(path, &e);
+    if (!j) fail_msg("%s", e.msg);
+    const json *sh = json_get(j, "shifts");
+    assert_non_null(sh);
+    assert_int_equal((int)sh->n, 8);
+    static const char *row[8] = {"1→2C→Etorquefirst", "2→3A→Ctorquefirst",
+                                 "3→4C→Dtorquefirst", "4→5E→Ctorquefirst",
+                                 "5→6B→Etorquefirst", "6→4C→Binertiafirst",
+                                 "4→5E→Cinertiafirst", "5→4C→Etorquefirst"};
+    const char *at = sec;
+    for (int k = 0; k < 8; k++) {
+        const char *r = strstr(at, row[k]);
+        if (!r || r > end) fail_msg("shift %d: no row '%s' in the scorecard", k + 1, row[k]);
+        /* the row's numbers, as metrics.json has them, in the scorecard's order */
+        static const char *const K[] = {"lockup_s", "duration_s", "torque_phase_s",
+                                        "inertia_phase_s", "overshoot_pct", "torque_hole_pct",
+                                        "peak_jerk"};
+        static const char *const FM[] = {"%.3f", "%.3f", "%.3f", "%.3f", "%.1f", "%.1f", "%.3g"};
+        char want[300];
+        size_t len = (size_t)snprintf(want, sizeof want, "%s", row[k]);
+        for (int c = 0; c < 7; c++) {
+            double v = NAN;
+            json_get_num(sh->vals[k], K[c], &v);
+            len += (size_t)snprintf(want + len, sizeof want - len, FM[c], v);
+        }
+        snprintf(want + len, sizeof want - len, "m/s^3");
+        if (strncmp(r, want, strlen(want)) != 0)
+            fail_msg("shift %d: row '%.100s', metrics.json '%s'", k + 1, r, want);
+        at = r + 1;
+    }
+    json_free(&j);
+    free(t);
+    /* the contents line names the section */
+    char *toc = cmd_out("pdftotext -layout -f 1 -l 1 %s/kd/report.pdf -", dir);
+    assert_non_null(strstr(toc, "2. Transmission: shift scorecard"));
+    assert_null(strstr(toc, "Comparison with the study"));
+    free(toc);
+    /* report.png: the scorecard rows between the verdicts and the figures */
+    snprintf(path, sizeof path, "%s/kd/report.png", dir);
+    cairo_surface_t *s = cairo_image_surface_create_from_png(path);
+    assert_int_equal(cairo_surface_status(s), CAIRO_STATUS_SUCCESS);
+    cairo_surface_flush(s);
+    int h = cairo_image_surface_get_height(s);
+    double band = inked(s, h * 20 / 100, h * 30 / 100);
+    print_message("report.png: ink in the scorecard band %.3f\n", band);
+    assert_true(band > 0.01);
+    cairo_surface_destroy(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -304,6 +389,7 @@ int main(void)
         cmocka_unit_test(test_text),
         cmocka_unit_test(test_vector_and_outline),
         cmocka_unit_test(test_png),
+        cmocka_unit_test(test_trans_scorecard),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
