@@ -1358,7 +1358,9 @@ int tr_key_check(const tr_desc *t, const char *sectkey, char *h, size_t n)
         long k = strtol(sec + 6, &end, 10);
         if (end == sec + 6 || *end) return 0;
         if (k < 1 || k > t->nshifts) {
-            snprintf(h, n, ": the drive has shifts 1..%d", t->nshifts);
+            if (t->nshifts == 0) snprintf(h, n, ": the drive has no shifts");
+            else if (t->nshifts == 1) snprintf(h, n, ": the drive has one shift (shift.1)");
+            else snprintf(h, n, ": the drive has shifts 1..%d", t->nshifts);
             return -1;
         }
         static const char *const SK[] = {"start_s", "duration_s"};
