@@ -166,6 +166,14 @@ void tr_doc(sl_buf *out)
         sl_buf_printf(out, "%-13s %-26s %-12s %-14s %s\n", k->sect, k->key, k->dflt,
                       k->unit[0] ? k->unit : "-", k->doc);
     }
+    sl_buf_puts(out, "shift.N       start_s, duration_s          -            s              "
+                     "[case.*] and [vary] only: start or duration of shift N (1-based) of "
+                     "drive.shifts\n"
+                     "\n[case.*] sections and [vary] may set the numeric keys above of an existing "
+                     "gearset, shaft, element, [drive] and [vehicle] as SECTION.KEY (e.g. "
+                     "element.C.friction_factor, vehicle.mass_kg), and shift.N.*; type, members, "
+                     "between, capacity_schedule, [gears], [transmission], drive.shifts, "
+                     "launch_gear, input and torque_profile are the structure and cannot vary.\n");
 }
 
 /* ---- parser helpers ------------------------------------------------------ */

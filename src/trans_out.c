@@ -191,13 +191,18 @@ void tr_report_text(const tr_desc *t, sl_buf *b)
         sl_buf_printf(b, "\nwarning: %d value%s beyond the [transmission] slip/spin warning "
                       "limits (marked !)\n", warn, warn == 1 ? "" : "s");
     if (t->nshifts) {
-        sl_buf_puts(b, "\nshifts (offgoing -> oncoming, from the gear table):\n");
+        sl_buf_puts(b, "\nshifts (offgoing -> oncoming, from the gear table; class and phase "
+                       "order):\n");
         for (int i = 0; i < t->nshifts; i++) {
             const tr_shift *S = &t->shift[i];
-            sl_buf_printf(b, "  %s>%s at %g s over %g s: %s (%s) -> %s\n", t->gear[S->from].name,
-                          t->gear[S->to].name, S->start, S->duration, t->elem[S->off].name,
+            char cls[40];
+            tr_shift_class(S, cls, sizeof cls);
+            sl_buf_printf(b, "  %s>%s at %g s over %g s: %s (%s) -> %s; %s, %s%s\n",
+                          t->gear[S->from].name, t->gear[S->to].name, S->start, S->duration,
+                          t->elem[S->off].name,
                           t->elem[S->off].type == TR_OWC ? "overruns" : "released",
-                          t->elem[S->on].name);
+                          t->elem[S->on].name, cls, tr_order_name(S->order),
+                          S->order_given ? " (given)" : "");
         }
     }
 }
