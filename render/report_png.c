@@ -243,20 +243,35 @@ static void key_figures(rl *L, const report_in *in, const tmpl_val *d, double x,
     h -= size * 2.2;
     int cols = n == 1 ? 1 : 2, rows = (n + cols - 1) / cols;
     double gap = size * 1.2, cw = (w - gap * (cols - 1)) / cols, chh = (h - gap * (rows - 1)) / rows;
+    /* a row is as tall as its tallest figure at the cell width (at most its
+    ** share of the page), so short figures leave no hole under them */
+    double need[2] = {0, 0};
+    char *svgs[4] = {0};
     for (int i = 0; i < n; i++) {
-        double cx = x + (i % cols) * (cw + gap), cy = y + (i / cols) * (chh + gap);
-        char head[700];
-        snprintf(head, sizeof head, "%s: %s", tmpl_text(pick[i], "name", b, sizeof b),
-                 tmpl_text(pick[i], "title", b2, sizeof b2));
-        double th = rl_text_at(L, cx, cy, cw, head, RL_BOLD, size * 0.95, RL_LEFT, 0, 1, NULL);
         const char *svg = tmpl_text(pick[i], "svg", b3, sizeof b3);
-        char *sp = *svg ? sl_path_join(in->outdir, svg) : NULL;
-        sl_err e = {0};
-        if (!sp || rl_svg(L, sp, cx, cy + th + 2, cw, chh - th - 2, &e) < 0)
-            rl_text_at(L, cx, cy + th + 4, cw, "(figure file missing)", RL_ITALIC, size, RL_LEFT,
-                       0, 1, GREY);
-        free(sp);
+        svgs[i] = *svg ? sl_path_join(in->outdir, svg) : NULL;
+        double a = svgs[i] ? rl_svg_aspect(svgs[i]) : 0;
+        double hh = a > 0 ? cw * a + size * 3.2 : chh;
+        if (hh > need[i / cols]) need[i / cols] = hh;
     }
+    double cy = y;
+    for (int r = 0; r < rows; r++) {
+        double rh = fmin(chh, need[r] > 0 ? need[r] : chh);
+        for (int i = r * cols; i < n && i < (r + 1) * cols; i++) {
+            double cx = x + (i % cols) * (cw + gap);
+            char head[700];
+            snprintf(head, sizeof head, "%s: %s", tmpl_text(pick[i], "name", b, sizeof b),
+                     tmpl_text(pick[i], "title", b2, sizeof b2));
+            double th = rl_text_at(L, cx, cy, cw, head, RL_BOLD, size * 0.95, RL_LEFT, 0, 1,
+                                   NULL);
+            sl_err e = {0};
+            if (!svgs[i] || rl_svg(L, svgs[i], cx, cy + th + 2, cw, rh - th - 2, &e) < 0)
+                rl_text_at(L, cx, cy + th + 4, cw, "(figure file missing)", RL_ITALIC, size,
+                           RL_LEFT, 0, 1, GREY);
+        }
+        cy += rh + gap;
+    }
+    for (int i = 0; i < n; i++) free(svgs[i]);
 }
 
 static void verdict_block(rl *L, const report_in *in, const tmpl_val *d, double size)
