@@ -81,6 +81,7 @@ typedef struct tr_element {
     int type;
     int a, b;                 /* shafts; b = -1 for the housing */
     double capacity, kf, peak, fill_s, tau_s, ko, co;
+    double mu_factor;         /* friction_factor: actual / design friction coefficient */
     sl_sig schedule;          /* capacity_schedule (when has_schedule): replaces the scheduler */
     int has_schedule;
     tr_where at;
@@ -98,10 +99,21 @@ typedef struct tr_gear {
     double spin[TR_MAX_SETS][2]; /* planet spins relative to the carrier */
 } tr_gear;
 
+/* Phase order of a shift (tr_shift.order). Power-on upshifts and power-off
+** downshifts hand the torque over first (TR_TORQUE_FIRST); power-on
+** downshifts (kickdown) and power-off upshifts let the offgoing element slip
+** first so the input speed changes, then hand the torque over at the new
+** synchronous speed (TR_INERTIA_FIRST). */
+enum { TR_ORDER_AUTO = 0, TR_TORQUE_FIRST = 1, TR_INERTIA_FIRST = 2 };
+
 typedef struct tr_shift {
     int from, to;             /* gear indices */
     double start, duration;
     int off, on;              /* offgoing and oncoming elements */
+    int upshift;              /* |ratio| falls */
+    int power_on;             /* engine torque >= 0 at the start */
+    int order;                /* TR_TORQUE_FIRST or TR_INERTIA_FIRST (resolved) */
+    int order_given;          /* the item named its order (:torque_first / :inertia_first) */
     tr_where at;
 } tr_shift;
 
@@ -115,6 +127,7 @@ typedef struct tr_drive {
     double torque, launch_s, J_engine, c_engine, torque_reduction;
     double J_output, load_torque, load_c1, load_c2, k_output, c_output;
     double torque_fraction;   /* torque phase as a fraction of each shift */
+    double torque_blip;       /* N*m added in the inertia phase of power-off downshifts */
     sl_sig profile;           /* torque_profile: engine torque over time (when has_profile) */
     int has_profile;
     int speed_input;          /* input = speed: a speed source through an input shaft */
@@ -164,7 +177,37 @@ int tr_dgesvd(int m, int n, double *a, double *s, double *vt, double *superb);
 const char *tr_member_name(int type, int i);
 const char *tr_type_name(int type);
 const char *tr_elem_type_name(int type);
+/* "torque_first" / "inertia_first"; the shift's class "power-on upshift" etc. */
+const char *tr_order_name(int order);
+void tr_shift_class(const tr_shift *S, char *buf, size_t n);
 /* Local member index of a wheel's carrier etc.: TR_G_* of local member i. */
+
+/* ---- cases and studies (trans_case.c) -------------------------------------
+** A [case.*] section, a --set of a case key or a study's [vary] may change
+** the numbers of a transmission: a key of an existing [gearset.NAME],
+** [element.NAME] or [shaft.NAME], of [drive] or of [vehicle] (when present),
+** and shift.N.start_s / shift.N.duration_s for shift N (1-based) of
+** drive.shifts. Keys that change the structure (type, members, between,
+** capacity_schedule, the gear table, drive.shifts, launch_gear, input,
+** torque_profile, [transmission]) cannot be varied. */
+
+/* 1: sectkey is such a key of t; 0: not a transmission key (h gets a
+** " (did you mean X?)" hint or ""); -1: a transmission key that cannot be
+** varied (h gets ": reason"). */
+int tr_key_check(const tr_desc *t, const char *sectkey, char *h, size_t n);
+
+/* The description of s with n overrides keys[i] = vals[i] applied, parsed and
+** checked as tr_parse does; where[i] (or NULL) gives the file:line of each
+** override for messages. NULL with e. Free with tr_free. */
+tr_desc *tr_parse_over(const struct scenario *s, int n, const char *const *keys,
+                       const char *const *vals, const char *const *wfile, const int *wline,
+                       sl_err *e);
+
+struct sc_case;
+/* The description of case c: s->trans when none of c's overrides is a
+** transmission key (*own = 0), else a new one (*own = 1; free with
+** tr_free). NULL with e (file:line of the case key). */
+tr_desc *tr_for_case(const struct scenario *s, const struct sc_case *c, int *own, sl_err *e);
 
 /* `shiftlab check SCENARIO --json`: one JSON object (see issue 14 item 3). */
 void tr_json(const tr_desc *t, sl_buf *out);
