@@ -324,7 +324,7 @@ int cli_report(cli_args *a)
     run_opts o = {out, a->jobs, a->quiet, a->cmdline, 1};
     double t_start = sl_wall_time(), cpu_start = sl_cpu_time();
     int run_code = run_scenario(s, &o, res, &e);
-    double t_run = sl_wall_time();
+    double t_run = sl_wall_time(), cpu_run = sl_cpu_time();
     if (run_code != SL_EXIT_OK) /* go on: the report shows the failed cases flagged */
         fprintf(stderr, "shiftlab: %s\n", e.msg);
     int ran = 0, nok = 0; /* did the cases run (each has a status), or did the run stop first? */
@@ -388,7 +388,7 @@ int cli_report(cli_args *a)
     }
     if (threaded) pthread_join(ath, NULL);
     if (code == SL_EXIT_OK) code = aj.code;
-    double t_views = sl_wall_time();
+    double t_views = sl_wall_time(), cpu_views = sl_cpu_time();
     if (code == SL_EXIT_OK) {
         /* one content tree for index.html, report.png, report.pdf and JUnit */
         sl_err re = {0};
@@ -408,11 +408,13 @@ int cli_report(cli_args *a)
                                 "(see the report)\n", study_fail);
             if (!a->quiet) {
                 double t_end = sl_wall_time();
-                fprintf(stderr, "shiftlab: report phases (wall): run %.2f s, figures %.2f s and "
-                        "animation %.2f s side by side (%.2f s), page and outputs %.2f s; "
-                        "%.2f s in all, %.2f s CPU\n", t_run - t_start, t_fig, aj.wall_s,
-                        t_views - t_run, t_end - t_views, t_end - t_start,
-                        sl_cpu_time() - cpu_start);
+                double cpu_end = sl_cpu_time();
+                fprintf(stderr, "shiftlab: report phases, wall (CPU): run %.2f s (%.2f), "
+                        "figures %.2f s and animation %.2f s side by side %.2f s (%.2f), page "
+                        "and outputs %.2f s (%.2f); %.2f s in all (%.2f)\n", t_run - t_start,
+                        cpu_run - cpu_start, t_fig, aj.wall_s, t_views - t_run,
+                        cpu_views - cpu_run, t_end - t_views, cpu_end - cpu_views,
+                        t_end - t_start, cpu_end - cpu_start);
                 fprintf(stderr, "shiftlab: report written to %s/index.html\n", out);
             }
         }

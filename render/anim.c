@@ -858,7 +858,9 @@ static void *consumer_worker(void *arg)
         double t0 = sl_wall_time();
         for (int i = 0; i < p->title_frames; i++) {
             sl_err e = {0};
-            if (video_mp4_add(p->mp4, p->title_px, (size_t)p->w * 4, &e) != VIDEO_OK) {
+            /* a still: converted to yuv420p once */
+            if ((i ? video_mp4_repeat(p->mp4, &e)
+                   : video_mp4_add(p->mp4, p->title_px, (size_t)p->w * 4, &e)) != VIDEO_OK) {
                 pipe_fail(p, ANIM_ERR_ENC, &e);
                 break;
             }

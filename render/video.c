@@ -282,6 +282,17 @@ int video_mp4_add(video_mp4 *v, const unsigned char *bgra, size_t stride, sl_err
     return mp4_encode(v, v->frame, e);
 }
 
+int video_mp4_repeat(video_mp4 *v, sl_err *e)
+{
+    if (!v || v->next_pts == 0)
+        return sl_seterr(e, SL_EXIT_INPUT, "mp4: no frame to repeat"), VIDEO_ERR_ARG;
+    /* keeps the pixels: a buffer the encoder still references is copied */
+    int rc = av_frame_make_writable(v->frame);
+    if (rc < 0) return sl_seterr(e, SL_ERR_UNAVAILABLE, "mp4: out of memory"), VIDEO_ERR_ENC;
+    v->frame->pts = v->next_pts++;
+    return mp4_encode(v, v->frame, e);
+}
+
 int video_mp4_close(video_mp4 **vp, size_t *bytes, sl_err *e)
 {
     video_mp4 *v = vp ? *vp : NULL;

@@ -72,6 +72,9 @@ video_mp4 *video_mp4_open(const char *path, const video_mp4_opts *o, sl_err *e);
 ** rows `stride` bytes apart; frames get consecutive timestamps. Returns
 ** VIDEO_OK or a negative VIDEO_ERR_* with e. */
 int video_mp4_add(video_mp4 *v, const unsigned char *bgra, size_t stride, sl_err *e);
+/* Encodes the frame last given to video_mp4_add once more (a still: the
+** title card), without converting it again. VIDEO_ERR_ARG before any frame. */
+int video_mp4_repeat(video_mp4 *v, sl_err *e);
 
 /* Flushes the encoder, writes the trailer (faststart), renames the file into
 ** place and frees *v (set to NULL). *bytes (may be NULL) gets the file size.
