@@ -127,6 +127,9 @@ $(BUILD)/tests/%: tests/%.c $(LIB_A)
 layers:
 	@if grep -rln 'render/\|cairo\|GL/\|pango\|webp' src/; then \
 	  echo "layers: the files above in src/ name render/ or a drawing library" >&2; exit 1; fi
+	@if grep -rlE '^(<<<<<<<|>>>>>>>) ' --exclude-dir=out --exclude-dir='build*' --exclude-dir=.git \
+	    --exclude='*.png' --exclude='*.mat' --exclude='*.gz' . ; then \
+	  echo "layers: the files above hold merge-conflict markers" >&2; exit 1; fi
 
 test: deps layers
 	@[ -n "$(DEPS_SKIP)" ] || sh scripts/deps.sh test optional
