@@ -644,7 +644,9 @@ static int parse_shafts(pctx *P)
                              TR_MAX_SHAFTS);
         tr_shaft *S = &t->shaft[t->nshafts];
         memset(S, 0, sizeof *S);
-        snprintf(S->name, sizeof S->name, "%s", t->mem_name[m]);
+        char nm[sizeof t->mem_name[0]]; /* a copy: both live in *t (-Wrestrict) */
+        memcpy(nm, t->mem_name[m], sizeof nm);
+        snprintf(S->name, sizeof S->name, "%.*s", (int)sizeof S->name - 1, nm);
         S->mem[S->nmem++] = m;
         S->drag = 2e-3;
         S->at = t->set[t->mem_set[m]].at;
@@ -1277,7 +1279,9 @@ static int parse_all(pctx *P)
             G->member[k] = m;
             t->mem_set[m] = i;
             t->mem_local[m] = k;
-            snprintf(t->mem_name[m], sizeof t->mem_name[m], "%s.%s", G->name,
+            char gn[sizeof G->name]; /* a copy: both live in *t (-Wrestrict) */
+            memcpy(gn, G->name, sizeof gn);
+            snprintf(t->mem_name[m], sizeof t->mem_name[m], "%s.%s", gn,
                      tr_member_name(G->type, k));
         }
         t->nsets++;
