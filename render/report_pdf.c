@@ -434,9 +434,49 @@ static void cases(doc *D)
     }
 }
 
+/* A transmission's section 5: its gear table (the study gearbox's data do not
+** apply); the geometry and the slip and spin tables are in index.html and in
+** `shiftlab check`. */
+static void gear_trans(doc *D)
+{
+    rl *L = &D->L;
+    const tr_desc *t = D->in->s->trans;
+    section(D, "5. Gear data and model", 0);
+    char p[400];
+    snprintf(p, sizeof p, "Transmission %s: %d gearset%s, %d shafts, %d shift elements, %d gears. "
+             "The gearsets' teeth, the mesh stiffnesses, the open-element slips and the planet "
+             "spins are in index.html (section 2) and in `shiftlab check`.", t->name, t->nsets,
+             t->nsets == 1 ? "" : "s", t->nshafts, t->nelems, t->ngears);
+    rl_para(L, p, RL_SANS, 9, 4);
+    rl_heading(L, "Gear table", 11, 80);
+    const char **cells = sl_calloc((size_t)t->ngears * 4 + 1, sizeof *cells);
+    char (*buf)[200] = sl_calloc((size_t)t->ngears * 4 + 1, sizeof *buf);
+    for (int g = 0; g < t->ngears; g++) {
+        char (*c)[200] = buf + (size_t)g * 4;
+        snprintf(c[0], 200, "%s", t->gear[g].name);
+        size_t len = 0;
+        for (int k = 0; k < t->gear[g].neng && len < 180; k++)
+            len += (size_t)snprintf(c[1] + len, 200 - len, "%s%s", k ? ", " : "",
+                                    t->elem[t->gear[g].eng[k]].name);
+        snprintf(c[2], 200, "%.4f", t->gear[g].ratio);
+        if (g > 0 && t->gear[g - 1].ratio > 0 && t->gear[g].ratio > 0)
+            snprintf(c[3], 200, "%.4f", t->gear[g - 1].ratio / t->gear[g].ratio);
+        for (int k = 0; k < 4; k++) cells[(size_t)g * 4 + (size_t)k] = c[k];
+    }
+    static const double F[4] = {0.15, 0.45, 0.2, 0.2};
+    static const char *H[4] = {"gear", "engaged", "ratio", "step"};
+    rl_table(L, 4, F, H, cells, t->ngears, NULL, 8);
+    free(cells);
+    free(buf);
+}
+
 static void gear(doc *D)
 {
     rl *L = &D->L;
+    if (D->in->s->trans) {
+        gear_trans(D);
+        return;
+    }
     section(D, "5. Gear data and model", 0);
     rl_heading(L, "Gear data (baseline case)", 11, 80);
     rows3(D, tmpl_get(D->d, "gear"), 8);
