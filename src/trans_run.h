@@ -8,7 +8,8 @@
 **                            input_torque_Nm, output_torque_Nm, output_accel_rad_s2,
 **                            [vehicle_speed_m_s, vehicle_accel_m_s2]
 **   CASE_DIR/metrics.json    {"case", "model": "transmission", "gears": [steady
-**                            ratios between the shifts], "shifts": [...], "energy",
+**                            ratios between the shifts], "shifts": [... with "class"
+**                            and "order" of each], "energy",
 **                            "solver"}
 ** All files are written atomically.
 */
