@@ -529,6 +529,10 @@ static void modal(doc *D)
     char b[64];
     const char *t = T(D->d, "modal_text", b, sizeof b);
     if (*t) rl_para(&D->L, t, RL_MONO, 7, 8);
+    else if (D->in->s && D->in->s->trans)
+        rl_para(&D->L, "No modal analysis: the report's modal table is made for the study's "
+                "gearbox; `shiftlab model SCENARIO` prints a transmission's bond graph and "
+                "states.", RL_SANS, 9.5, 8);
     else rl_para(&D->L, "No modal analysis (netlist model or failure; see index.html).", RL_SANS,
                  9.5, 8);
 }

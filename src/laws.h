@@ -14,7 +14,7 @@
 ** and clutch schedules; sine/step/ramp/pulse cover the MSL examples. */
 enum { SIG_CONST, SIG_TABLE, SIG_SINE, SIG_STEP, SIG_RAMP, SIG_PULSE };
 
-#define SIG_MAXPTS 32
+#define SIG_MAXPTS 256
 typedef struct sl_sig {
     int type;
     int n;                 /* table points */

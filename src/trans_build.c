@@ -387,7 +387,8 @@ static double torque_fn(void *ctx, double tm, const double *x)
 static int sched_full(const tr_shift *S, sl_err *e)
 {
     return sl_seterr(e, SL_EXIT_INPUT, "%s:%d: drive.shifts: too many shifts of one element "
-                     "for its schedule", S->at.file, S->at.line);
+                     "for its schedule (at most %d tracked shifts per element)", S->at.file,
+                     S->at.line, TRB_MAXWIN);
 }
 
 /* The rigid model's torques on the shafts at input speed w_in in gear g:
@@ -468,13 +469,12 @@ static int schedule_inertia_first(tr_model *M, int k, double w_in, sl_err *e)
         sig_table_add(o, P->lock_design, 0))
         return sched_full(S, e);
     trb_claw *cw = &M->claw[S->off];
-    if (cw->nwin < TRB_MAXWIN) {
-        cw->t0[cw->nwin] = S->start;
-        cw->t1[cw->nwin] = P->sync_design;
-        cw->K[cw->nwin] = P->k_gain;
-        cw->r1[cw->nwin] = s1;
-        cw->nwin++;
-    }
+    if (cw->nwin >= TRB_MAXWIN) return sched_full(S, e);
+    cw->t0[cw->nwin] = S->start;
+    cw->t1[cw->nwin] = P->sync_design;
+    cw->K[cw->nwin] = P->k_gain;
+    cw->r1[cw->nwin] = s1;
+    cw->nwin++;
     /* oncoming: filled during the inertia phase, catches at sync, holds, full */
     sl_sig *c = &M->cap[S->on];
     double catch0 = P->sync_design - 0.03 * D;
@@ -612,13 +612,12 @@ static int schedule(tr_model *M, sl_err *e)
                       sig_table_add(c, P->lock_design, Tff) ||
                       sig_table_add(c, P->lock_design + 0.1 * S->duration, On->capacity);
             trb_claw *cw = &M->claw[S->on];
-            if (cw->nwin < TRB_MAXWIN) {
-                cw->t0[cw->nwin] = P->torque_end;
-                cw->t1[cw->nwin] = P->lock_design;
-                cw->K[cw->nwin] = P->k_gain;
-                cw->r1[cw->nwin] = 0;
-                cw->nwin++;
-            }
+            if (cw->nwin >= TRB_MAXWIN) return sched_full(S, e);
+            cw->t0[cw->nwin] = P->torque_end;
+            cw->t1[cw->nwin] = P->lock_design;
+            cw->K[cw->nwin] = P->k_gain;
+            cw->r1[cw->nwin] = 0;
+            cw->nwin++;
             /* offgoing: from 1.3 x its static torque to zero over the torque phase */
             const tr_element *Off = &t->elem[S->off];
             if (Off->type != TR_OWC && !Off->has_schedule) {

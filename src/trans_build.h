@@ -40,7 +40,7 @@
 #include "laws.h"
 #include "trans.h"
 
-#define TRB_MAXWIN 8
+#define TRB_MAXWIN 32
 
 /* A shift element's law: the friction clutch of laws.h with a capacity
 ** that may add K*(|w| - ref(t)) inside slip-tracking windows. */

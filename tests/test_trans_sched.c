@@ -245,10 +245,37 @@ static void test_inertia_first_refused(void **st)
     sc_free(&s);
 }
 
+/* A long sequence: all seven upshifts of the 8HP, then three power-on
+** downshifts (ten shifts, several per element, each adding points to the
+** element's capacity table and to the engine's torque-cut table). Every
+** shift locks within 5 % of its duration and the ledger closes. */
+static void test_long_sequence(void **st)
+{
+    (void)st;
+    const char *sets[] = {"drive.shifts=1>2@1.97:0.6, 2>3@3.17:0.6, 3>4@5.53:0.6, 4>5@8.12:0.6, "
+                          "5>6@11:0.6, 6>7@13.5:0.6, 7>8@16:0.6, 8>7@20:0.6, 7>6@23:0.6, "
+                          "6>5@26:0.8",
+                          "sim.end=30"};
+    scenario *s = load("scenarios/transmissions/zf8hp.ini", sets, 2);
+    trun_result *r = simulate(s);
+    assert_int_equal(r->nshifts, 10);
+    for (int k = 0; k < r->nshifts; k++) {
+        const trun_shift *S = &r->sh[k];
+        if (!(fabs(S->duration - S->designed) < 0.05 * S->designed))
+            fail_msg("shift %d: locks up after %.3f s, designed %.3f s", k, S->duration,
+                     S->designed);
+    }
+    for (int k = 7; k < 10; k++) assert_int_equal(r->sh[k].order, TR_INERTIA_FIRST);
+    if (!(fabs(r->residual_pct) < 0.5)) fail_msg("ledger residual %.3f %%", r->residual_pct);
+    free(r);
+    sc_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_order_per_class),
+        cmocka_unit_test(test_long_sequence),
         cmocka_unit_test(test_schedule_shape),
         cmocka_unit_test(test_kickdown_drive),
         cmocka_unit_test(test_inertia_first_refused),
