@@ -72,6 +72,10 @@ int sl_seterr(sl_err *e, int code, const char *fmt, ...)
         va_start(ap, fmt);
         vsnprintf(raw, sizeof raw, fmt, ap);
         va_end(ap);
+        /* a key from --set has no line: "--set key: message", wherever the
+        ** message is made (load, build or run) */
+        char *q = strstr(raw, "--set:0: ");
+        if (q) memmove(q + 5, q + 8, strlen(q + 8) + 1), q[5] = ' ';
         e->code = code;
         sl_printable(e->msg, sizeof e->msg, raw);
     }

@@ -27,6 +27,9 @@ static void test_error_convention(void **st)
     sl_seterr(&e, SL_EXIT_INPUT, "x.ini:3: sim.end: not a number");
     assert_int_equal(sl_exit_code(&e), SL_EXIT_INPUT);
     assert_false(sl_err_optional(&e));
+    /* a key from --set has no line: "--set key:", wherever the message is made */
+    sl_seterr(&e, SL_EXIT_INPUT, "case c: %s:%d: drive.shifts: bad", "--set", 0);
+    assert_string_equal(e.msg, "case c: --set drive.shifts: bad");
     sl_seterr(&e, SL_EXIT_DIFF, "differs");
     assert_int_equal(sl_exit_code(&e), SL_EXIT_DIFF);
     e.code = 0; /* a failure nobody classified is bad input, never success */
