@@ -19,6 +19,7 @@
 #include "figures.h"
 #include "modal.h"
 #include "model.h"
+#include "gb_desc.h"
 #include "netrun.h"
 #include "compare_junit.h"
 #include "junit.h"
@@ -378,7 +379,7 @@ static void gear_tables(const report_in *in, tmpl_val *root)
     /* state-space summary from the compiled model */
     gb_model *M = sl_calloc(1, sizeof *M);
     tmpl_val *st = tmpl_list();
-    if (gb_build(P, M, &e) == 0) {
+    if (gb_model_build(P, M, &e) == 0) {
         for (int i = 0; i < bg_nstates(M->prog); i++)
             row3(st, bg_state_name(M->prog, i), bg_state_unit(M->prog, i), "");
         tmpl_set_num(root, "nstates", bg_nstates(M->prog));
@@ -386,7 +387,7 @@ static void gear_tables(const report_in *in, tmpl_val *root)
         bg_describe(M->prog, &cb);
         tmpl_set_str(root, "causality", cb.data ? cb.data : "");
         sl_buf_free(&cb);
-        gb_free(M);
+        gb_model_free(M);
     } else {
         tmpl_set_num(root, "nstates", 0);
         tmpl_set_str(root, "causality", e.msg);
@@ -654,7 +655,7 @@ static int bondgraph(const sc_case *c, const char *out, sl_err *pe)
     if (sl_mkdirs_in(out, "model", pe) != 0) return -1;
     gb_model *M = sl_calloc(1, sizeof *M);
     int ok = 0;
-    if (gb_build(&c->P.gb, M, &e) == 0) {
+    if (gb_model_build(&c->P.gb, M, &e) == 0) {
         sl_buf b = {0};
         model_dot(M->g, M->prog, "double-planetary gearbox", &b);
         char *dp = sl_aprintf("%s/model/bondgraph.dot", out);
@@ -681,7 +682,7 @@ static int bondgraph(const sc_case *c, const char *out, sl_err *pe)
         free(sp);
         free(tp);
         sl_buf_free(&b);
-        gb_free(M);
+        gb_model_free(M);
     }
     free(M);
     return ok;

@@ -18,7 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "gearbox.h"
+#include "gb_desc.h"
 #include "laws.h"
 #include "run.h"
 
@@ -207,16 +207,16 @@ static int add_sig(gen *G, const bg_signal *b, const char *where)
     esig *q = &G->sig[G->nsig];
     q->s = s;
     const gb_model *M = G->M;
-    if (s == &M->s_in) {
+    if (s == M->s_in) {
         snprintf(q->name, IDLEN, "input_speed");
         q->what = "input speed schedule, rad/s";
-    } else if (s == &M->s_cap) {
+    } else if (s == M->s_cap) {
         snprintf(q->name, IDLEN, "clutch_capacity");
         q->what = "clutch kinetic torque capacity, N*m";
-    } else if (s == &M->s_load) {
+    } else if (s == M->s_load) {
         snprintf(q->name, IDLEN, "load_ramp");
         q->what = "load torque ramp, 0..1";
-    } else if (s == &M->s_tff) {
+    } else if (s == M->s_tff) {
         snprintf(q->name, IDLEN, "motor_torque_ff");
         q->what = "motor feed-forward torque, N*m";
     } else {
@@ -303,8 +303,8 @@ static int setup(gen *G)
         G->lzi[l] = L->cls->nstates > 0 ? zi : -1;
         G->lroot[l] = r;
         r += L->cls->nroots;
-        if (L == &G->M->clutch) G->li_clutch = l;
-        if (L == &G->M->owc) G->li_owc = l;
+        if (L == G->M->clutch) G->li_clutch = l;
+        if (L == G->M->owc) G->li_owc = l;
     }
     if (r != G->nroots)
         return sl_seterr(G->e, SL_EXIT_INPUT, "export: root count mismatch (%d vs %d)", r,
@@ -2123,7 +2123,7 @@ int export_case(const sc_case *c, int lang, sl_buf *o, sl_err *e)
         return sl_seterr(e, SL_EXIT_INPUT, "export: unknown language %d (python, octave or c)",
                          lang);
     gb_model *M = sl_calloc(1, sizeof *M);
-    if (gb_build(&c->P.gb, M, e) != 0) {
+    if (gb_model_build(&c->P.gb, M, e) != 0) {
         free(M);
         return -1;
     }
@@ -2139,12 +2139,12 @@ int export_case(const sc_case *c, int lang, sl_buf *o, sl_err *e)
     int rc = setup(&G);
     if (rc == 0) {
         /* the capacity column needs the clutch schedule even without a clutch signal */
-        bg_signal cap = sig_bind(&M->s_cap);
+        bg_signal cap = sig_bind(M->s_cap);
         rc = add_sig(&G, &cap, "clutch capacity") < 0 ? -1 : 0;
     }
     if (rc == 0) rc = script(&G);
     gen_free(&G);
-    gb_free(M);
+    gb_model_free(M);
     free(M);
     return rc;
 }

@@ -30,7 +30,7 @@
 
 enum { EXPORT_PYTHON = 1, EXPORT_OCTAVE = 2, EXPORT_C = 3 };
 
-/* Builds the case's model (gb_build) and appends the script in language lang
+/* Builds the case's model (gb_model_build: gb_desc + trb_build) and appends the script in language lang
 ** (EXPORT_PYTHON, EXPORT_OCTAVE or EXPORT_C) to out. Returns 0, or -1 with e filled
 ** (SL_EXIT_INPUT: the model does not build, an unknown language, or a law or
 ** signal the exporter cannot express). out is owned by the caller; on failure

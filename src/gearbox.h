@@ -1,8 +1,10 @@
 /*
-** gearbox.h -- the double-planetary (double-pinion) gearbox of the study as a
-** bond graph: gear geometry checks, ISO 6336-1 Method B mesh stiffness, shaft
-** stiffness GJ/L, inertias from geometry, damping, the clutch engagement
-** schedule and the input schemes, emitted as a graph for the generic engine.
+** gearbox.h -- the double-planetary (double-pinion) gearbox of the study:
+** its parameters ([gearbox]/paper keys), gear geometry checks, ISO 6336-1
+** Method B mesh stiffness, shaft stiffness GJ/L, inertias from geometry,
+** damping, the scalings and the clutch engagement schedule (gb_derive). The
+** bond graph is not built here: gb_desc.h translates the parameters into a
+** transmission description and the one builder (trb_build) builds it.
 **
 ** Members: sun S (input, through the input shaft), inner planets P1, outer
 ** planets P2, carrier C (one-way clutch to the housing), ring R (output,
@@ -11,11 +13,10 @@
 ** meshes, N*J planets), as in the study.
 **
 ** State vector (12 states; 13 with a clutch torque lag, 14 with Scheme B):
-**   p.J_sun p.J_p1 p.J_p2 p.J_carrier p.J_ring p.J_out   momenta (N*m*s)
-**   q.K_in q.K_m1 q.K_m2 q.K_m3 q.K_out                   shaft twists (rad), mesh
-**                                                          deflections (m)
-**   z.OWC.ratchet_angle                                   one-way clutch (rad)
-**   [z.CL.torque] [p.J_motor, z.MOTOR.speed_error_integral]
+**   p.J_sun p.J_p1 p.J_p2 p.J_carrier p.J_ring p.J_out [p.J_motor]  momenta
+**   q.K_shaft_in q.K_m1 q.K_m2 q.K_m3 q.K_drive    shaft twists (rad), mesh
+**                                                  deflections (m)
+**   [z.MOTOR.speed_error_integral] [z.CL.torque] z.OWC.ratchet_angle
 ** The study's 11-state model (physics.md section 6) has the five member
 ** momenta, three mesh deflections, the OWC angle and two more of {input
 ** twist, output twist, load momentum, clutch lag}; ours keeps all of input
@@ -106,39 +107,17 @@ typedef struct gb_derived {
     double shuffle_hz;                /* closed-form output-shaft mode in high gear */
 } gb_derived;
 
-/* Signals owned by the model (laws point into them). */
-typedef struct gb_model {
-    gb_params P;
-    gb_derived D;
-    bg_graph *g;
-    bg_prog *prog;
-    bg_law clutch, owc, load, motor;
-    sl_sig s_in, s_cap, s_load, s_tff;
-    /* node ids */
-    int n_src, n_motor_j, n_sun, n_p1, n_p2, n_car, n_ring, n_out;
-    int n_clutch, n_owc, n_load, n_kin, n_kout, n_rout, n_m[3], n_rm[3], x_out;
-    int n_Rs[16], nR;                 /* dissipative elements for the ledger */
-    double breaks[64];
-    int nbreaks;
-} gb_model;
-
 /* Validates the gear data (assembly condition, centre-distance triangle,
 ** clearances, internal-mesh interference, positivity) and computes derived
 ** values. Returns 0 or -1 with e naming the key (section.key) at fault. */
 int gb_derive(const gb_params *P, gb_derived *D, sl_err *e);
 
-/* Builds and compiles the bond graph. m must be zeroed; the model is not
-** movable in memory after this (laws point into it). */
-int gb_build(const gb_params *P, gb_model *m, sl_err *e);
-void gb_free(gb_model *m);
-
-/* Trajectory columns and per-sample evaluation (row has GB_NCOLS values). */
+/* Trajectory columns of a study case (rows from gb_model_sample, gb_desc.h). */
 enum {
     GB_T, GB_IN, GB_SUN, GB_P1, GB_P2, GB_CAR, GB_RING, GB_OUT, GB_OUT_ACC, GB_T_IN, GB_T_CL,
     GB_T_OWC, GB_SLIP, GB_CAP, GB_T_SHAFT, GB_F1, GB_F2, GB_F3, GB_CL_MODE, GB_OWC_MODE,
     GB_NCOLS
 };
 extern const char *const GB_COLUMNS[GB_NCOLS];
-void gb_sample(gb_model *m, double t, const double *x, double *row);
 
 #endif

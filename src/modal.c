@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "gearbox.h"
+#include "gb_desc.h"
 #include "lazy.h"
 #include "sim.h"
 
@@ -287,7 +287,7 @@ static const char *cl_mode_name(int m)
 int modal_gearbox(const sc_case *c, modal_result *out, gb_derived *D, sl_err *e)
 {
     gb_model *M = sl_calloc(1, sizeof *M);
-    if (gb_build(&c->P.gb, M, e) != 0) {
+    if (gb_model_build(&c->P.gb, M, e) != 0) {
         free(M);
         return -1;
     }
@@ -298,7 +298,7 @@ int modal_gearbox(const sc_case *c, modal_result *out, gb_derived *D, sl_err *e)
     const gb_params *P = &c->P.gb;
     double tp[3] = {P->t_shift - 0.01, P->t_shift + 0.5 * P->d_shift, c->P.sim.end};
     const char *what[3] = {"low gear", "shift (inertia phase)", "high gear"};
-    modal_input in = {M->n_src, sig_bind(&M->s_in), "input speed"};
+    modal_input in = {M->n_src, sig_bind(M->s_in), "input speed"};
     int nu = P->scheme == 'B' ? 0 : 1;
     double t = 0;
     int k;
@@ -307,10 +307,10 @@ int modal_gearbox(const sc_case *c, modal_result *out, gb_derived *D, sl_err *e)
         t = tp[k];
         /* the laws' modes are those at t; note them in the label */
         char label[64];
-        double cap = sig_value(&M->s_cap, t);
+        double cap = sig_value(M->s_cap, t);
         snprintf(label, sizeof label, "%s: %s, OWC %s", what[k],
-                 cap > 0 ? cl_mode_name(M->clutch.mode) : "clutch open",
-                 M->owc.mode == OWC_ENGAGED ? "engaged" : "free");
+                 cap > 0 ? cl_mode_name(M->clutch->mode) : "clutch open",
+                 M->owc->mode == OWC_ENGAGED ? "engaged" : "free");
         double *xc = sl_malloc(sizeof(double) * (size_t)n);
         memcpy(xc, x, sizeof(double) * (size_t)n);
         int rc = modal_analyse(M->prog, M->g, &in, nu, t, xc, label, &out[k], e);
@@ -320,7 +320,7 @@ int modal_gearbox(const sc_case *c, modal_result *out, gb_derived *D, sl_err *e)
     if (k < 3)
         for (int j = 0; j < k; j++) modal_result_free(&out[j]);
     free(x);
-    gb_free(M);
+    gb_model_free(M);
     free(M);
     return k < 3 ? -1 : 3;
 }

@@ -19,6 +19,7 @@
 #include "modal.h"
 #include "netrun.h"
 #include "run.h"
+#include "gb_desc.h"
 #include "trans_build.h"
 
 enum { FMT_TEXT = MODEL_TEXT, FMT_LATEX = MODEL_LATEX, FMT_DOT = MODEL_DOT };
@@ -296,7 +297,7 @@ static int model_gearbox(const scenario *s, int fmt, sl_buf *o, sl_err *e)
 {
     const sc_case *c = &s->cases[0];
     gb_model *M = sl_calloc(1, sizeof *M);
-    if (gb_build(&c->P.gb, M, e) != 0) {
+    if (gb_model_build(&c->P.gb, M, e) != 0) {
         free(M);
         return -1;
     }
@@ -325,7 +326,7 @@ static int model_gearbox(const scenario *s, int fmt, sl_buf *o, sl_err *e)
             for (int k = 0; k < 3; k++) modal_result_free(&r[k]);
         }
     }
-    gb_free(M);
+    gb_model_free(M);
     free(M);
     return rc;
 }

@@ -5,6 +5,7 @@
 #include "run.h"
 #include "matfile.h"
 
+#include "gb_desc.h"
 #include "netrun.h"
 #include "trans_run.h"
 
@@ -201,7 +202,7 @@ static int on_output(void *ctx, bg_prog *p, double t, const double *x, const dou
 {
     acc *a = ctx;
     double row[GB_NCOLS];
-    gb_sample(a->M, t, x, row);
+    gb_model_sample(a->M, t, x, row);
     if (a->csv) fmt_row(a, row);
     if (a->row_cb) a->row_cb(a->cb_ctx, row);
     acc_row(a, row);
@@ -301,7 +302,7 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
     memset(m, 0, sizeof *m);
     gb_model *M = sl_calloc(1, sizeof *M);
     int rc = -1;
-    if (gb_build(&c->P.gb, M, e) != 0) {
+    if (gb_model_build(&c->P.gb, M, e) != 0) {
         free(M);
         return -1;
     }
@@ -341,7 +342,7 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
     acc_free(&a);
     free(x0);
     free(atol);
-    gb_free(M);
+    gb_model_free(M);
     free(M);
     return rc;
 }

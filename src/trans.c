@@ -89,10 +89,16 @@ static const tkey KEYS[] = {
     {"gearset.NAME", "J_planet2", "0", "kg*m^2", "one outer planet / long pinion inertia (0 = geometry)", 6},
     {"gearset.NAME", "m_planet", "0", "kg", "one planet (inner, short) mass for the carrier's orbit inertia (0 = geometry)", ALLK},
     {"gearset.NAME", "m_planet2", "0", "kg", "one outer planet / long pinion mass (0 = geometry)", 6},
-    {"gearset.NAME", "planet_bearing_Nms_rad", "1e-4 x planets", "N*m*s/rad", "drag of the planets relative to their carrier (all planets of one kind)", ALLK},
+    {"gearset.NAME", "planet_bearing_Nms_rad", "1e-4 x planets", "N*m*s/rad", "drag of the planets relative to their carrier (all planets of one kind); 0 = none", ALLK},
+    {"gearset.NAME", "J_planets_total", "0", "kg*m^2", "all planets (simple) / inner / short pinions together, given (0 = planets x J_planet)", ALLK},
+    {"gearset.NAME", "J_planets2_total", "0", "kg*m^2", "all outer planets / long pinions together, given (0 = planets x J_planet2)", 6},
+    {"gearset.NAME", "mesh_stiffness_N_m", "ISO 6336", "N/m", "per mesh (sun-planet first, ring mesh last), all planets together: given stiffness (0 = planets x ISO 6336 c_gamma_alpha x b)", ALLK},
+    {"gearset.NAME", "mesh_damping_Ns_m", "from ratio", "N*s/m", "per mesh, all planets together: given damping (0 = from mesh_damping_ratio)", ALLK},
+    {"gearset.NAME", "mesh_damping_ratio", "0.05", "", "damping ratio of every mesh on its two wheels' reduced mass (physics.md 4.1)", ALLK},
     {"shaft.NAME", "members", "(required)", "", "members joined rigidly, e.g. PS1.sun, PS2.sun", 0},
     {"shaft.NAME", "inertia", "0", "kg*m^2", "drum/hub inertia added to the shaft", 0},
-    {"shaft.NAME", "drag_Nms_rad", "2e-3", "N*m*s/rad", "bearing/churning drag of the shaft (the input: drive.engine_drag_Nms_rad)", 0},
+    {"shaft.NAME", "drag_Nms_rad", "2e-3", "N*m*s/rad", "bearing/churning drag of the shaft (the input: drive.engine_drag_Nms_rad); 0 = none", 0},
+    {"shaft.NAME", "inertia_total", "0", "kg*m^2", "the shaft's whole inertia (members, planets' orbit, drums), given; 0 = their sum", 0},
     {"element.NAME", "type", "(required)", "", "clutch (shaft-shaft) | brake (shaft-housing) | owc (one-way clutch)", 0},
     {"element.NAME", "between", "(required)", "", "two shafts, or one shaft and `housing` (a brake may name one shaft)", 0},
     {"element.NAME", "capacity_Nm", "2000", "N*m", "full-pressure kinetic torque capacity", 0},
@@ -103,12 +109,18 @@ static const tkey KEYS[] = {
     {"element.NAME", "ko", "1e6", "N*m/rad", "one-way clutch stiffness", 0},
     {"element.NAME", "co", "40", "N*m*s/rad", "one-way clutch damping", 0},
     {"element.NAME", "capacity_schedule", "", "N*m", "TIME:CAPACITY, ... an explicit capacity table; the element then takes no part in the shift scheduler", 0},
+    {"element.NAME", "friction_factor", "1", "", "actual/designed friction: the element delivers this times the commanded (scheduled) capacity (production scatter)", 0},
     {"gears", "GEAR", "", "", "R, 1, 2, ... = the engaged elements of that gear, e.g. `1 = A, B, C`", 0},
     {"drive", "launch_gear", "1", "", "gear at t = 0", 0},
-    {"drive", "input", "torque", "", "torque: an engine torque on the input shaft; speed: a speed source (ramp over launch_s to input_speed_rad_s) through an input shaft", 0},
-    {"drive", "input_speed_rad_s", "628", "rad/s", "input = speed: the speed after the launch ramp", 0},
-    {"drive", "input_shaft_stiffness_Nm_rad", "3e4", "N*m/rad", "input = speed: the input shaft between the source and the input shaft's members", 0},
-    {"drive", "input_shaft_damping_Nms_rad", "1", "N*m*s/rad", "input = speed: its damping", 0},
+    {"drive", "input", "torque", "", "torque: an engine torque on the input shaft; speed: a speed source (ramp over launch_s to input_speed_rad_s) through an input shaft; motor: a PI speed-governed motor on its rotor through an input shaft", 0},
+    {"drive", "input_speed_rad_s", "628", "rad/s", "input = speed | motor: the (set) speed after the launch ramp", 0},
+    {"drive", "input_shaft_stiffness_Nm_rad", "3e4", "N*m/rad", "input = speed | motor: the input shaft between the source and the input shaft's members", 0},
+    {"drive", "input_shaft_damping_Nms_rad", "1", "N*m*s/rad", "input = speed | motor: its damping", 0},
+    {"drive", "motor_inertia", "0.05", "kg*m^2", "input = motor: rotor inertia", 0},
+    {"drive", "motor_kp", "4", "N*m*s/rad", "input = motor: speed governor gain", 0},
+    {"drive", "motor_ki", "2", "N*m/rad", "input = motor: governor integral gain", 0},
+    {"drive", "motor_max_torque_Nm", "2000", "N*m", "input = motor: torque limit", 0},
+    {"drive", "motor_feedforward", "", "N*m", "input = motor: TIME:TORQUE, ... feed-forward torque table added to the governor's (default none)", 0},
     {"drive", "output_drag_Nms_rad", "0", "N*m*s/rad", "drag on the load inertia (no vehicle)", 0},
     {"drive", "shifts", "", "", "FROM>TO@START:DURATION, ... e.g. `1>2@3:0.6, 2>3@6:0.6` (s)", 0},
     {"drive", "input_torque_Nm", "200", "N*m", "engine/motor torque after the launch ramp", 0},
@@ -270,6 +282,30 @@ static int split(char *v, char **items, int max)
     return n;
 }
 
+/* n numbers in [lo, hi] (or 0 = derived) from key sec.key; all 0 when absent. */
+static int num_list(pctx *P, const char *sec, const char *key, int n, double lo, double hi,
+                    double *out)
+{
+    for (int i = 0; i < n; i++) out[i] = 0;
+    const sc_kv *kv = get(P, sec, key);
+    if (!kv) return 0;
+    char buf[1024], *it[9];
+    snprintf(buf, sizeof buf, "%s", kv->value);
+    int ni = split(buf, it, 9);
+    if (ni != n)
+        return fail_kv(P, kv, "expected %d values (one per mesh, the sun mesh first), got %d", n,
+                       ni);
+    for (int i = 0; i < n; i++) {
+        char *end;
+        double v = strtod(it[i], &end);
+        if (end == it[i] || *trim(end) || !isfinite(v) || (v != 0 && !(v >= lo && v <= hi)))
+            return fail_kv(P, kv, "value %d: expected 0 (derived) or a number in [%g, %g], got "
+                           "'%s'", i + 1, lo, hi, it[i]);
+        out[i] = v;
+    }
+    return 0;
+}
+
 /* Unknown keys of a section, checked against the table (for the type). */
 static int check_keys(pctx *P, const char *sec, int kindbit)
 {
@@ -380,6 +416,9 @@ static int parse_set(pctx *P, const char *sec, const sc_kv *first, tr_gearset *G
     if (integer(P, sec, "planets", 3, 1, 12, &G->planets) != 0) return -1;
     if (num(P, sec, "planet_bearing_Nms_rad", 1e-4 * G->planets, 0, 1e4, &G->c_planet) != 0)
         return -1;
+    if (num(P, sec, "J_planets_total", 0, 0, 1e4, &G->J_lumped[0]) != 0) return -1;
+    if (num(P, sec, "J_planets2_total", 0, 0, 1e4, &G->J_lumped[1]) != 0) return -1;
+    if (num(P, sec, "mesh_damping_ratio", 0.05, 0, 2, &G->mesh_zeta) != 0) return -1;
     G->nmem = G->type == TR_RAVIGNEAUX ? 4 : 3;
     return 0;
 }
@@ -467,6 +506,9 @@ static int derive_set(pctx *P, tr_gearset *G)
         G->mesh_b[i] = b;
     }
     G->nmesh = nm;
+    if (num_list(P, sec, "mesh_stiffness_N_m", nm, 1, 1e13, G->k_mesh) != 0 ||
+        num_list(P, sec, "mesh_damping_Ns_m", nm, 0, 1e9, G->c_mesh) != 0)
+        return -1;
     double ca = cos(G->alpha_deg * M_PI / 180);
     for (int w = 0; w < TR_NG; w++) G->rb[w] = 0.5e-3 * m * z[w] * ca;
     double tol = 0.02 * m; /* mm */
@@ -591,6 +633,7 @@ static int parse_shafts(pctx *P)
                                  "drum that only carries shift elements)");
         if (num(P, secs[i], "inertia", 0, 0, 1e4, &S->J_extra) != 0) return -1;
         if (num(P, secs[i], "drag_Nms_rad", 2e-3, 0, 1e4, &S->drag) != 0) return -1;
+        if (num(P, secs[i], "inertia_total", 0, 0, 1e4, &S->J_total) != 0) return -1;
         char buf[1024];
         snprintf(buf, sizeof buf, "%s", mk->value);
         char *items[TR_MAX_MEMBERS + 1];
@@ -702,6 +745,7 @@ static int parse_elements(pctx *P)
         if (num(P, secs[i], "tau_s", 0, 0, 10, &E->tau_s) != 0) return -1;
         if (num(P, secs[i], "ko", 1e6, 1, 1e10, &E->ko) != 0) return -1;
         if (num(P, secs[i], "co", 40, 0, 1e6, &E->co) != 0) return -1;
+        if (num(P, secs[i], "friction_factor", 1, 0.05, 5, &E->friction_factor) != 0) return -1;
         const sc_kv *ck = get(P, secs[i], "capacity_schedule");
         if (ck) {
             if (E->type == TR_OWC) return fail_kv(P, ck, "a one-way clutch has no capacity");
@@ -1108,9 +1152,16 @@ static int parse_drive(pctx *P)
     const sc_kv *ik = get(P, "drive", "input");
     if (ik) {
         if (strcmp(ik->value, "speed") == 0) D->speed_input = 1;
+        else if (strcmp(ik->value, "motor") == 0) D->motor_input = 1;
         else if (strcmp(ik->value, "torque") != 0)
-            return fail_kv(P, ik, "expected torque or speed, got '%s'", ik->value);
+            return fail_kv(P, ik, "expected torque, speed or motor, got '%s'", ik->value);
     }
+    if (num(P, "drive", "motor_inertia", 0.05, 1e-4, 100, &D->J_motor) != 0) return -1;
+    if (num(P, "drive", "motor_kp", 4, 0, 1e6, &D->motor_kp) != 0) return -1;
+    if (num(P, "drive", "motor_ki", 2, 0, 1e6, &D->motor_ki) != 0) return -1;
+    if (num(P, "drive", "motor_max_torque_Nm", 2000, 1, 1e6, &D->motor_tmax) != 0) return -1;
+    const sc_kv *fk = get(P, "drive", "motor_feedforward");
+    if (fk && parse_table(P, fk, &D->motor_ff) != 0) return -1;
     if (num(P, "drive", "input_speed_rad_s", 628, 0, 1e5, &D->w_in) != 0) return -1;
     if (num(P, "drive", "input_shaft_stiffness_Nm_rad", 3e4, 1, 1e10, &D->k_in) != 0) return -1;
     if (num(P, "drive", "input_shaft_damping_Nms_rad", 1, 0, 1e7, &D->c_in) != 0) return -1;

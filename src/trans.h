@@ -64,6 +64,10 @@ typedef struct tr_gearset {
     double mass_p[2];         /* one planet's mass, kg */
     double m_given[2];        /* m_planet, m_planet2 keys (0 = geometry) */
     double c_planet;          /* drag of the N planets relative to the carrier, N*m*s/rad */
+    /* given model values (0 = derived): per mesh the lumped (N planets) stiffness N/m and
+    ** damping N*s/m, the N planets' total inertia per planet kind; the damping ratio of
+    ** the derived mesh damping */
+    double k_mesh[4], c_mesh[4], J_lumped[2], mesh_zeta;
 } tr_gearset;
 
 typedef struct tr_shaft {
@@ -73,6 +77,7 @@ typedef struct tr_shaft {
     double J_extra;           /* drum/hub inertia added to the shaft, kg*m^2 */
     int grounded;             /* [shaft.housing]: members fixed to the case */
     double drag;              /* bearing/churning drag, N*m*s/rad */
+    double J_total;           /* the shaft's whole inertia, given (0 = members + J_extra) */
     tr_where at;
 } tr_shaft;
 
@@ -81,6 +86,7 @@ typedef struct tr_element {
     int type;
     int a, b;                 /* shafts; b = -1 for the housing */
     double capacity, kf, peak, fill_s, tau_s, ko, co;
+    double friction_factor;   /* delivered / commanded capacity (1 = nominal; 0 reads as 1) */
     sl_sig schedule;          /* capacity_schedule (when has_schedule): replaces the scheduler */
     int has_schedule;
     tr_where at;
@@ -118,7 +124,10 @@ typedef struct tr_drive {
     sl_sig profile;           /* torque_profile: engine torque over time (when has_profile) */
     int has_profile;
     int speed_input;          /* input = speed: a speed source through an input shaft */
+    int motor_input;          /* input = motor: a PI speed-controlled motor through an input shaft */
     double w_in, k_in, c_in, c_load_drag;
+    double motor_kp, motor_ki, motor_tmax, J_motor;
+    sl_sig motor_ff;          /* input = motor: feed-forward torque table (motor_feedforward) */
 } tr_drive;
 
 typedef struct tr_desc {

@@ -152,22 +152,23 @@ static void spring_damper(bb *B, tr_model *M, const char *name, int ja, int jb, 
 }
 
 /* A mesh: deflection rate sum_k coef[k]*w(j[k]) on a 0-junction (positive
-** coefficients through TFs into it, negative ones out of it), with the mesh
-** spring and damper on a 1-junction. */
+** coefficients through TFs into it, TF_NAME_i; negative ones out of it,
+** TF_NAME_nk), with the mesh spring and damper on a 1-junction. */
 static void mesh(bb *B, tr_model *M, const char *name, const int *j, const double *coef, int n,
-                 double k, double c)
+                 double k, double c, int *kid, int *rid)
 {
     char buf[160];
     snprintf(buf, sizeof buf, "0_%s", name);
     int z = N(B, BG_J0, buf, 0);
-    for (int i = 0; i < n; i++) {
+    for (int i = 0, nn = 0; i < n; i++) {
         if (coef[i] == 0 || j[i] < 0) continue;
-        snprintf(buf, sizeof buf, "TF_%s_%d", name, i);
         if (coef[i] > 0) {
+            snprintf(buf, sizeof buf, "TF_%s_%d", name, i);
             int tf = N(B, BG_TF, buf, coef[i]);
             L(B, j[i], tf);
             L(B, tf, z);
         } else {
+            snprintf(buf, sizeof buf, "TF_%s_n%d", name, nn++);
             int tf = N(B, BG_TF, buf, -1.0 / coef[i]);
             L(B, z, tf);
             L(B, tf, j[i]);
@@ -177,13 +178,13 @@ static void mesh(bb *B, tr_model *M, const char *name, const int *j, const doubl
     int r = N(B, BG_J1, buf, 0);
     L(B, z, r);
     snprintf(buf, sizeof buf, "K_%s", name);
-    int kc = N(B, BG_C, buf, k);
-    if (!B->fail) bg_set_unit(B->g, kc, "m", B->e);
-    L(B, r, kc);
+    *kid = N(B, BG_C, buf, k);
+    if (!B->fail) bg_set_unit(B->g, *kid, "m", B->e);
+    L(B, r, *kid);
     snprintf(buf, sizeof buf, "R_%s", name);
-    int rd = N(B, BG_R, buf, c);
-    L(B, r, rd);
-    addR(M, rd);
+    *rid = N(B, BG_R, buf, c);
+    L(B, r, *rid);
+    addR(M, *rid);
 }
 
 /* ---- inertias and the rigid reduced model ------------------------------ */
@@ -491,237 +492,272 @@ static int schedule(tr_model *M, sl_err *e)
 
 /* ---- the graph -------------------------------------------------------------- */
 
-int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
+/* Shaft i: its 1-junction with the inertia and the drag (only when positive),
+** or a zero-flow source for the housing. */
+static void emit_shaft(bb *B, tr_model *M, int i)
 {
-    M->t = t;
+    const tr_desc *t = M->t;
     const tr_drive *D = &t->drive;
-    /* inertias */
-    for (int i = 0; i < t->nshafts; i++) {
-        const tr_shaft *S = &t->shaft[i];
-        double J = S->J_extra;
-        for (int k = 0; k < S->nmem; k++) {
-            int m = S->mem[k];
-            const tr_gearset *G = &t->set[t->mem_set[m]];
-            const char *nm = tr_member_name(G->type, t->mem_local[m]);
-            if (strcmp(nm, "carrier") == 0) {
-                J += G->J[TR_NG];
-                for (int p = 0; p < nplanet_types(G); p++)
-                    J += G->planets * G->mass_p[p] * G->orbit[p] * G->orbit[p];
-            } else if (strcmp(nm, "ring") == 0) J += G->J[TR_G_RING];
-            else if (strcmp(nm, "sun_large") == 0) J += G->J[TR_G_SUNL];
-            else J += G->J[TR_G_SUN];
-        }
-        if (i == t->input && !D->speed_input) J += D->J_engine;
-        M->J_shaft[i] = J > 1e-4 ? J : 1e-4;
-    }
-    for (int s = 0; s < t->nsets; s++)
-        for (int k = 0; k < nplanet_types(&t->set[s]); k++)
-            M->J_planet[s][k] = t->set[s].planets * t->set[s].J[k ? TR_G_P2 : TR_G_P1];
-    if (t->veh.present) {
-        const tr_vehicle *V = &t->veh;
-        M->J_load = (V->mass * V->wheel_r * V->wheel_r + V->J_wheels) /
-                    (V->final_drive * V->final_drive);
-    } else {
-        M->J_load = D->J_output;
-    }
-    for (int k = 0; k < t->nelems; k++) {
-        trb_claw *c = &M->claw[k];
-        memset(c, 0, sizeof *c);
-    }
-    if (schedule(M, e) != 0) return -1;
-    for (int k = 0; k < t->nelems; k++)
-        if (t->elem[k].has_schedule) M->cap[k] = t->elem[k].schedule;
-
-    M->g = bg_new();
-    bb B = {M->g, e, 0};
     char buf[96];
-    /* shafts */
-    for (int i = 0; i < t->nshafts; i++) {
-        snprintf(buf, sizeof buf, "1_%s", t->shaft[i].name);
-        M->j_shaft[i] = N(&B, BG_J1, buf, 0);
-        M->n_shaft_I[i] = -1;
-        if (t->shaft[i].grounded) {
-            snprintf(buf, sizeof buf, "Sf_%s", t->shaft[i].name);
-            int sf = N(&B, BG_SF, buf, 0);
-            L(&B, sf, M->j_shaft[i]);
-        } else {
-            snprintf(buf, sizeof buf, "J_%s", t->shaft[i].name);
-            M->n_shaft_I[i] = N(&B, BG_I, buf, M->J_shaft[i]);
-            L(&B, M->j_shaft[i], M->n_shaft_I[i]);
-            snprintf(buf, sizeof buf, "R_%s", t->shaft[i].name);
-            double c = i == t->input && !D->speed_input ? D->c_engine : t->shaft[i].drag;
-            int r = N(&B, BG_R, buf, c > 0 ? c : 1e-9);
-            L(&B, M->j_shaft[i], r);
-            addR(M, r);
-        }
+    snprintf(buf, sizeof buf, "1_%s", t->shaft[i].name);
+    M->j_shaft[i] = N(B, BG_J1, buf, 0);
+    M->n_shaft_I[i] = -1;
+    if (t->shaft[i].grounded) {
+        snprintf(buf, sizeof buf, "Sf_%s", t->shaft[i].name);
+        int sf = N(B, BG_SF, buf, 0);
+        L(B, sf, M->j_shaft[i]);
+        return;
     }
-    /* planets and meshes */
+    snprintf(buf, sizeof buf, "J_%s", t->shaft[i].name);
+    M->n_shaft_I[i] = N(B, BG_I, buf, M->J_shaft[i]);
+    L(B, M->j_shaft[i], M->n_shaft_I[i]);
+    int engine = i == t->input && !D->speed_input && !D->motor_input;
+    double c = engine ? D->c_engine : t->shaft[i].drag;
+    if (c > 0) {
+        snprintf(buf, sizeof buf, "R_%s", t->shaft[i].name);
+        int r = N(B, BG_R, buf, c);
+        L(B, M->j_shaft[i], r);
+        addR(M, r);
+    }
+}
+
+/* The shaft of member loc of set s, once. */
+static void emit_member_shaft(bb *B, tr_model *M, int s, int loc, int *done)
+{
+    int sh = M->t->mem_shaft[M->t->set[s].member[loc]];
+    if (sh >= 0 && !done[sh]) {
+        done[sh] = 1;
+        emit_shaft(B, M, sh);
+    }
+}
+
+/* Inertias, in a fixed order (the state order): per gearset its sun
+** shaft(s), its planets, its carrier shaft, its ring shaft; then the shafts
+** no set reaches; then the load inertia (no vehicle). A one-set transmission
+** names its planets, meshes and bearings p1, m1, pb1; more sets prefix them
+** with the set's name (PS1.p1, m_PS1_1, PS1.pb1). */
+static void emit_inertias(bb *B, tr_model *M)
+{
+    const tr_desc *t = M->t;
+    int done[TR_MAX_SHAFTS] = {0};
+    char buf[96], pfx[TR_NAME + 2];
     for (int s = 0; s < t->nsets; s++) {
         const tr_gearset *G = &t->set[s];
-        int jp[2] = {-1, -1};
+        int rav = G->type == TR_RAVIGNEAUX;
+        snprintf(pfx, sizeof pfx, "%s%s", t->nsets > 1 ? G->name : "", t->nsets > 1 ? "." : "");
+        emit_member_shaft(B, M, s, 0, done);
+        if (rav) emit_member_shaft(B, M, s, 1, done);
         for (int k = 0; k < nplanet_types(G); k++) {
-            snprintf(buf, sizeof buf, "1_%s.p%d", G->name, k + 1);
-            jp[k] = N(&B, BG_J1, buf, 0);
-            snprintf(buf, sizeof buf, "J_%s.p%d", G->name, k + 1);
-            M->n_planet_I[s][k] = N(&B, BG_I, buf, M->J_planet[s][k]);
-            L(&B, jp[k], M->n_planet_I[s][k]);
+            snprintf(buf, sizeof buf, "1_%sp%d", pfx, k + 1);
+            M->j_planet[s][k] = N(B, BG_J1, buf, 0);
+            snprintf(buf, sizeof buf, "J_%sp%d", pfx, k + 1);
+            M->n_planet_I[s][k] = N(B, BG_I, buf, M->J_planet[s][k]);
+            L(B, M->j_planet[s][k], M->n_planet_I[s][k]);
         }
-        int jc = M->j_shaft[t->mem_shaft[G->member[G->nmem - 1]]];
-        for (int q = 0; q < G->nmesh; q++) {
-            int wa = G->mesh_a[q], wb = G->mesh_b[q];
-            int ja = -1, jb = -1;
-            /* junction of a wheel: a member's shaft, or a planet */
-            int wheel[2] = {wa, wb}, *jj[2] = {&ja, &jb};
-            double Jw[2];
-            for (int u = 0; u < 2; u++) {
-                int w = wheel[u];
-                if (w == TR_G_P1 || w == TR_G_P2) {
-                    *jj[u] = jp[w == TR_G_P1 ? 0 : 1];
-                    Jw[u] = M->J_planet[s][w == TR_G_P1 ? 0 : 1];
-                } else {
-                    int loc = w == TR_G_SUN ? 0 : (w == TR_G_RING ? (G->type == TR_RAVIGNEAUX ? 2 : 1) : 1);
-                    int sh = t->mem_shaft[G->member[loc]];
-                    *jj[u] = M->j_shaft[sh];
-                    Jw[u] = M->J_shaft[sh];
-                }
-            }
-            double ra = G->rb[wa], rbb = G->rb[wb];
-            int j3[3] = {ja, jb, jc};
-            double c3[3];
-            if (wb == TR_G_RING) { /* internal: rb_p(wp - wc) - rb_r(wr - wc) */
-                c3[0] = ra, c3[1] = -rbb, c3[2] = rbb - ra;
-            } else {
-                c3[0] = ra, c3[1] = rbb, c3[2] = -(ra + rbb);
-            }
-            double k = G->planets * G->mesh[q].k_lin;
-            double me = 1.0 / (ra * ra / Jw[0] + rbb * rbb / Jw[1]);
-            double c = 2 * 0.05 * sqrt(k * me);
-            snprintf(buf, sizeof buf, "m_%s_%d", G->name, q + 1);
-            mesh(&B, M, buf, j3, c3, 3, k, c);
-        }
-        /* planet bearings relative to the carrier */
-        for (int k = 0; k < nplanet_types(G); k++) {
-            snprintf(buf, sizeof buf, "0_%s.pb%d", G->name, k + 1);
-            int z = N(&B, BG_J0, buf, 0);
-            snprintf(buf, sizeof buf, "R_%s.pb%d", G->name, k + 1);
-            int r = N(&B, BG_R, buf, G->c_planet > 0 ? G->c_planet : 1e-9);
-            L(&B, jp[k], z);
-            L(&B, z, jc);
-            L(&B, z, r);
+        emit_member_shaft(B, M, s, G->nmem - 1, done);
+        emit_member_shaft(B, M, s, rav ? 2 : 1, done);
+    }
+    for (int i = 0; i < t->nshafts; i++)
+        if (!done[i]) emit_shaft(B, M, i);
+    M->j_load = -1;
+    if (!t->veh.present) {
+        M->j_load = N(B, BG_J1, "1_out", 0);
+        M->n_load_I = N(B, BG_I, "J_out", t->drive.J_output);
+        L(B, M->j_load, M->n_load_I);
+        if (t->drive.c_load_drag > 0) {
+            int r = N(B, BG_R, "R_out", t->drive.c_load_drag);
+            L(B, M->j_load, r);
             addR(M, r);
         }
     }
-    /* shift elements */
-    for (int k = 0; k < t->nelems; k++) {
-        const tr_element *E = &t->elem[k];
-        bg_law *law;
-        if (E->type == TR_OWC) {
-            law_owc(&M->owc[k], E->ko, E->co);
-            law = &M->owc[k];
-        } else if (E->has_schedule) {
-            law_clutch(&M->plain[k], E->kf, E->peak, E->tau_s, &M->cap[k]);
-            law = &M->plain[k];
-        } else {
-            trb_claw *c = &M->claw[k];
-            c->base.cls = E->tau_s > 0 ? &TR_CLAW_LAG : &TR_CLAW;
-            c->base.p[0] = E->kf;
-            c->base.p[1] = E->peak;
-            c->base.p[2] = E->tau_s;
-            c->base.state_names[1] = "torque";
-            c->base.zscale[1] = 1;
-            c->base.mode = CLUTCH_STUCK;
-            c->base.sig = sig_bind(&M->cap[k]);
-            c->base.state_names[0] = "slip_hold";
-            c->base.zscale[0] = 1.0 / E->kf;
-            c->cap_max = E->capacity;
-            law = &c->base;
-        }
-        snprintf(buf, sizeof buf, "%s", E->name);
-        M->n_elem[k] = N(&B, BG_R, buf, 0);
-        if (E->b >= 0) {
-            snprintf(buf, sizeof buf, "0_%s", E->name);
-            int z = N(&B, BG_J0, buf, 0);
-            L(&B, M->j_shaft[E->a], z);
-            L(&B, z, M->j_shaft[E->b]);
-            L(&B, z, M->n_elem[k]);
-        } else {
-            L(&B, M->j_shaft[E->a], M->n_elem[k]);
-        }
-        if (!B.fail) bg_set_law(M->g, M->n_elem[k], law, e);
-    }
-    /* input: engine torque, or a speed source through the input shaft */
-    if (D->speed_input) {
-        memset(&M->speed, 0, sizeof M->speed);
-        sig_table_add(&M->speed, 0, 0);
-        sig_table_add(&M->speed, D->launch_s, D->w_in);
-        M->n_src = N(&B, BG_SF, "Sf_in", 0);
-        int js = N(&B, BG_J1, "1_source", 0);
-        L(&B, M->n_src, js);
-        if (!B.fail) bg_set_signal(M->g, M->n_src, sig_bind(&M->speed), e);
-        int kc, rc;
-        spring_damper(&B, M, "input_shaft", js, M->j_shaft[t->input], D->k_in, D->c_in, &kc, &rc);
-    } else {
-        M->n_src = N(&B, BG_SE, "Se_engine", 0);
-        L(&B, M->n_src, M->j_shaft[t->input]);
-        if (!B.fail) {
+}
+
+/* The input: an engine torque on the input shaft, or a speed source / a PI
+** speed-controlled motor on its rotor, through an input shaft. */
+static void emit_input(bb *B, tr_model *M, sl_err *e)
+{
+    const tr_desc *t = M->t;
+    const tr_drive *D = &t->drive;
+    M->n_kin = M->n_rin = M->n_motor_I = -1;
+    if (!D->speed_input && !D->motor_input) {
+        M->n_src = N(B, BG_SE, "Se_engine", 0);
+        L(B, M->n_src, M->j_shaft[t->input]);
+        if (!B->fail) {
             bg_signal ts = {torque_fn, M};
             bg_set_signal(M->g, M->n_src, ts, e);
         }
+        return;
     }
-    /* output: load or vehicle */
+    memset(&M->speed, 0, sizeof M->speed);
+    sig_table_add(&M->speed, 0, 0);
+    sig_table_add(&M->speed, D->launch_s, D->w_in);
+    int js;
+    if (D->motor_input) {
+        js = N(B, BG_J1, "1_motor", 0);
+        M->n_motor_I = N(B, BG_I, "J_motor", D->J_motor);
+        L(B, js, M->n_motor_I);
+        M->motor_ff = D->motor_ff;
+        law_motor(&M->motor, D->motor_kp, D->motor_ki, D->motor_tmax, &M->motor_ff, &M->speed);
+        M->n_src = N(B, BG_R, "MOTOR", 0);
+        L(B, js, M->n_src);
+        if (!B->fail) bg_set_law(M->g, M->n_src, &M->motor, e);
+    } else {
+        M->n_src = N(B, BG_SF, "Sf_in", 0);
+        js = N(B, BG_J1, bg_find(M->g, "1_input") < 0 ? "1_input" : "1_source", 0);
+        L(B, M->n_src, js);
+        if (!B->fail) bg_set_signal(M->g, M->n_src, sig_bind(&M->speed), e);
+    }
+    spring_damper(B, M, "shaft_in", js, M->j_shaft[t->input], D->k_in, D->c_in, &M->n_kin,
+                  &M->n_rin);
+}
+
+/* Every mesh of set s in the carrier frame, then its planet bearings. */
+static void emit_meshes(bb *B, tr_model *M, int s)
+{
+    const tr_desc *t = M->t;
+    const tr_gearset *G = &t->set[s];
+    char buf[96];
+    int jc = M->j_shaft[t->mem_shaft[G->member[G->nmem - 1]]];
+    for (int q = 0; q < G->nmesh; q++) {
+        int wa = G->mesh_a[q], wb = G->mesh_b[q];
+        int wheel[2] = {wa, wb}, jj[2];
+        double Jw[2];
+        for (int u = 0; u < 2; u++) {
+            int w = wheel[u];
+            if (w == TR_G_P1 || w == TR_G_P2) {
+                jj[u] = M->j_planet[s][w == TR_G_P1 ? 0 : 1];
+                Jw[u] = M->J_planet[s][w == TR_G_P1 ? 0 : 1];
+            } else {
+                int loc = w == TR_G_SUN ? 0 : (w == TR_G_RING ? (G->type == TR_RAVIGNEAUX ? 2 : 1) : 1);
+                int sh = t->mem_shaft[G->member[loc]];
+                jj[u] = M->j_shaft[sh];
+                Jw[u] = M->J_shaft[sh];
+            }
+        }
+        double ra = G->rb[wa], rbb = G->rb[wb];
+        int j3[3];
+        double c3[3];
+        if (wb == TR_G_RING) { /* internal: rb_p*wp + (rb_r - rb_p)*wc - rb_r*wr */
+            j3[0] = jj[0], j3[1] = jc, j3[2] = jj[1];
+            c3[0] = ra, c3[1] = rbb - ra, c3[2] = -rbb;
+        } else {
+            j3[0] = jj[0], j3[1] = jj[1], j3[2] = jc;
+            c3[0] = ra, c3[1] = rbb, c3[2] = -(ra + rbb);
+        }
+        double k = G->k_mesh[q] > 0 ? G->k_mesh[q] : G->planets * G->mesh[q].k_lin;
+        double c = G->c_mesh[q];
+        if (!(c > 0)) {
+            double me = 1.0 / (ra * ra / Jw[0] + rbb * rbb / Jw[1]);
+            c = 2 * (G->mesh_zeta > 0 ? G->mesh_zeta : 0.05) * sqrt(k * me);
+        }
+        if (t->nsets > 1) snprintf(buf, sizeof buf, "m_%s_%d", G->name, q + 1);
+        else snprintf(buf, sizeof buf, "m%d", q + 1);
+        mesh(B, M, buf, j3, c3, 3, k, c, &M->n_mesh_K[s][q], &M->n_mesh_R[s][q]);
+    }
+    /* planet bearings relative to the carrier (when they have drag) */
+    for (int k = 0; k < nplanet_types(G) && G->c_planet > 0; k++) {
+        if (t->nsets > 1) snprintf(buf, sizeof buf, "0_%s.pb%d", G->name, k + 1);
+        else snprintf(buf, sizeof buf, "0_pb%d", k + 1);
+        int z = N(B, BG_J0, buf, 0);
+        if (t->nsets > 1) snprintf(buf, sizeof buf, "R_%s.pb%d", G->name, k + 1);
+        else snprintf(buf, sizeof buf, "R_pb%d", k + 1);
+        int r = N(B, BG_R, buf, G->c_planet);
+        L(B, M->j_planet[s][k], z);
+        L(B, z, jc);
+        L(B, z, r);
+        addR(M, r);
+    }
+}
+
+/* Shift element k: clutch on the relative speed of its shafts, brake or
+** one-way clutch on its shaft's speed. */
+static void emit_element(bb *B, tr_model *M, int k, sl_err *e)
+{
+    const tr_element *E = &M->t->elem[k];
+    bg_law *law;
+    char buf[96];
+    if (E->type == TR_OWC) {
+        law_owc(&M->owc[k], E->ko, E->co);
+        law = &M->owc[k];
+    } else if (E->has_schedule) {
+        law_clutch(&M->plain[k], E->kf, E->peak, E->tau_s, &M->cap[k]);
+        law = &M->plain[k];
+    } else {
+        trb_claw *c = &M->claw[k];
+        c->base.cls = E->tau_s > 0 ? &TR_CLAW_LAG : &TR_CLAW;
+        c->base.p[0] = E->kf;
+        c->base.p[1] = E->peak;
+        c->base.p[2] = E->tau_s;
+        c->base.state_names[1] = "torque";
+        c->base.zscale[1] = 1;
+        c->base.mode = CLUTCH_STUCK;
+        c->base.sig = sig_bind(&M->cap[k]);
+        c->base.state_names[0] = "slip_hold";
+        c->base.zscale[0] = 1.0 / E->kf;
+        double ff = E->friction_factor > 0 ? E->friction_factor : 1;
+        c->cap_max = ff * E->capacity;
+        law = &c->base;
+    }
+    if (E->b >= 0) {
+        snprintf(buf, sizeof buf, "0_%s", E->name);
+        int z = N(B, BG_J0, buf, 0);
+        M->n_elem[k] = N(B, BG_R, E->name, 0);
+        L(B, M->j_shaft[E->a], z);
+        L(B, z, M->j_shaft[E->b]);
+        L(B, z, M->n_elem[k]);
+    } else {
+        M->n_elem[k] = N(B, BG_R, E->name, 0);
+        L(B, M->j_shaft[E->a], M->n_elem[k]);
+    }
+    if (!B->fail) bg_set_law(M->g, M->n_elem[k], law, e);
+}
+
+/* The output: the load inertia through the output shaft ("drive"), or the
+** vehicle through the final drive and the half-shafts; then the load law. */
+static void emit_output(bb *B, tr_model *M, sl_err *e)
+{
+    const tr_desc *t = M->t;
+    const tr_drive *D = &t->drive;
     memset(&M->load_ramp, 0, sizeof M->load_ramp);
     sig_table_add(&M->load_ramp, 0, 0);
     sig_table_add(&M->load_ramp, D->launch_s, 1);
     int jo = M->j_shaft[t->output], jl;
     if (t->veh.present) {
         const tr_vehicle *V = &t->veh;
-        int tf = N(&B, BG_TF, "TF_final_drive", 1.0 / V->final_drive);
-        int ja = N(&B, BG_J1, "1_axle", 0);
-        L(&B, jo, tf);
-        L(&B, tf, ja);
-        jl = N(&B, BG_J1, "1_wheels", 0);
-        M->n_load_I = N(&B, BG_I, "J_vehicle", V->mass * V->wheel_r * V->wheel_r + V->J_wheels);
-        L(&B, jl, M->n_load_I);
-        spring_damper(&B, M, "halfshafts", ja, jl, V->k_half, V->c_half, &M->n_kout, &M->n_rout);
+        int tf = N(B, BG_TF, "TF_final_drive", 1.0 / V->final_drive);
+        int ja = N(B, BG_J1, "1_axle", 0);
+        L(B, jo, tf);
+        L(B, tf, ja);
+        jl = N(B, BG_J1, "1_wheels", 0);
+        M->n_load_I = N(B, BG_I, "J_vehicle", V->mass * V->wheel_r * V->wheel_r + V->J_wheels);
+        L(B, jl, M->n_load_I);
+        spring_damper(B, M, "halfshafts", ja, jl, V->k_half, V->c_half, &M->n_kout, &M->n_rout);
         double th = atan(V->grade_pct / 100), r = V->wheel_r;
         law_load(&M->load, V->mass * 9.81 * (V->crr * cos(th) + sin(th)) * r, 0,
                  0.5 * V->rho_air * V->cd_a * r * r * r, &M->load_ramp);
     } else {
-        jl = N(&B, BG_J1, "1_load", 0);
-        M->n_load_I = N(&B, BG_I, "J_load", D->J_output);
-        L(&B, jl, M->n_load_I);
-        spring_damper(&B, M, "output_shaft", jo, jl, D->k_output, D->c_output, &M->n_kout,
-                      &M->n_rout);
+        jl = M->j_load;
+        spring_damper(B, M, "drive", jo, jl, D->k_output, D->c_output, &M->n_kout, &M->n_rout);
         law_load(&M->load, D->load_torque, D->load_c1, D->load_c2, &M->load_ramp);
-        if (D->c_load_drag > 0) {
-            int r = N(&B, BG_R, "R_load", D->c_load_drag);
-            L(&B, jl, r);
-            addR(M, r);
-        }
     }
-    M->n_load = N(&B, BG_R, "LOAD", 0);
-    L(&B, jl, M->n_load);
-    if (!B.fail) bg_set_law(M->g, M->n_load, &M->load, e);
-    if (B.fail) {
-        bg_free(&M->g);
-        return -1;
-    }
-    M->prog = bg_compile(M->g, e);
-    if (!M->prog) {
-        bg_free(&M->g);
-        return -1;
-    }
-    M->x_load = -1;
-    for (int i = 0; i < bg_nstates(M->prog); i++)
-        if (bg_state_node(M->prog, i) == M->n_load_I && bg_state_name(M->prog, i)[0] == 'p')
-            M->x_load = i;
-    /* breakpoints: every schedule point and tracking window edge */
+    M->n_load = N(B, BG_R, "LOAD", 0);
+    L(B, jl, M->n_load);
+    if (!B->fail) bg_set_law(M->g, M->n_load, &M->load, e);
+}
+
+/* Every schedule point and tracking-window edge, sorted, unique, > 0. */
+static void collect_breaks(tr_model *M)
+{
+    const tr_desc *t = M->t;
+    const tr_drive *D = &t->drive;
     int nb = 0;
     nb += sig_breaks(&M->torque, 0, 1e300, M->breaks + nb, 256 - nb);
     if (D->has_profile) nb += sig_breaks(&D->profile, 0, 1e300, M->breaks + nb, 256 - nb);
     else if (nb < 256) M->breaks[nb++] = D->launch_s;
     nb += sig_breaks(&M->load_ramp, 0, 1e300, M->breaks + nb, 256 - nb);
-    if (D->speed_input) nb += sig_breaks(&M->speed, 0, 1e300, M->breaks + nb, 256 - nb);
+    if (D->speed_input || D->motor_input)
+        nb += sig_breaks(&M->speed, 0, 1e300, M->breaks + nb, 256 - nb);
+    if (D->motor_input) nb += sig_breaks(&M->motor_ff, 0, 1e300, M->breaks + nb, 256 - nb);
     for (int k = 0; k < t->nelems; k++) {
         nb += sig_breaks(&M->cap[k], 0, 1e300, M->breaks + nb, 256 - nb);
         for (int w = 0; w < M->claw[k].nwin && nb < 254; w++) {
@@ -740,6 +776,83 @@ int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
         if (M->breaks[i] > 0 && (w == 0 || M->breaks[i] > M->breaks[w - 1] + 1e-12))
             M->breaks[w++] = M->breaks[i];
     M->nbreaks = w;
+}
+
+int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
+{
+    M->t = t;
+    const tr_drive *D = &t->drive;
+    int src_shaft = D->speed_input || D->motor_input;
+    /* inertias */
+    for (int i = 0; i < t->nshafts; i++) {
+        const tr_shaft *S = &t->shaft[i];
+        if (S->J_total > 0) {
+            M->J_shaft[i] = S->J_total;
+            continue;
+        }
+        double J = S->J_extra;
+        for (int k = 0; k < S->nmem; k++) {
+            int m = S->mem[k];
+            const tr_gearset *G = &t->set[t->mem_set[m]];
+            const char *nm = tr_member_name(G->type, t->mem_local[m]);
+            if (strcmp(nm, "carrier") == 0) {
+                J += G->J[TR_NG];
+                for (int p = 0; p < nplanet_types(G); p++)
+                    J += G->planets * G->mass_p[p] * G->orbit[p] * G->orbit[p];
+            } else if (strcmp(nm, "ring") == 0) J += G->J[TR_G_RING];
+            else if (strcmp(nm, "sun_large") == 0) J += G->J[TR_G_SUNL];
+            else J += G->J[TR_G_SUN];
+        }
+        if (i == t->input && !src_shaft) J += D->J_engine;
+        M->J_shaft[i] = J > 1e-4 ? J : 1e-4;
+    }
+    for (int s = 0; s < t->nsets; s++)
+        for (int k = 0; k < nplanet_types(&t->set[s]); k++)
+            M->J_planet[s][k] = t->set[s].J_lumped[k] > 0
+                                    ? t->set[s].J_lumped[k]
+                                    : t->set[s].planets * t->set[s].J[k ? TR_G_P2 : TR_G_P1];
+    if (t->veh.present) {
+        const tr_vehicle *V = &t->veh;
+        M->J_load = (V->mass * V->wheel_r * V->wheel_r + V->J_wheels) /
+                    (V->final_drive * V->final_drive);
+    } else {
+        M->J_load = D->J_output;
+    }
+    for (int k = 0; k < t->nelems; k++) {
+        trb_claw *c = &M->claw[k];
+        memset(c, 0, sizeof *c);
+    }
+    if (schedule(M, e) != 0) return -1;
+    for (int k = 0; k < t->nelems; k++) {
+        if (t->elem[k].has_schedule) M->cap[k] = t->elem[k].schedule;
+        /* the element delivers friction_factor x the commanded capacity */
+        double ff = t->elem[k].friction_factor;
+        if (ff > 0 && ff != 1)
+            for (int i = 0; i < M->cap[k].n; i++) M->cap[k].v[i] = ff * M->cap[k].v[i];
+    }
+
+    /* the graph; its node order fixes the state order (bg.h) */
+    M->g = bg_new();
+    bb B = {M->g, e, 0};
+    emit_inertias(&B, M);
+    emit_input(&B, M, e);
+    for (int s = 0; s < t->nsets; s++) emit_meshes(&B, M, s);
+    for (int k = 0; k < t->nelems; k++) emit_element(&B, M, k, e);
+    emit_output(&B, M, e);
+    if (B.fail) {
+        bg_free(&M->g);
+        return -1;
+    }
+    M->prog = bg_compile(M->g, e);
+    if (!M->prog) {
+        bg_free(&M->g);
+        return -1;
+    }
+    M->x_load = -1;
+    for (int i = 0; i < bg_nstates(M->prog); i++)
+        if (bg_state_node(M->prog, i) == M->n_load_I && bg_state_name(M->prog, i)[0] == 'p')
+            M->x_load = i;
+    collect_breaks(M);
     return 0;
 }
 

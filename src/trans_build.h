@@ -50,14 +50,18 @@ typedef struct tr_model {
     bg_graph *g;
     bg_prog *prog;
     trb_claw claw[TR_MAX_ELEMS];
-    bg_law owc[TR_MAX_ELEMS], load, out_drag;
+    bg_law owc[TR_MAX_ELEMS], load, out_drag, motor;
     bg_law plain[TR_MAX_ELEMS];   /* elements with an explicit capacity_schedule (laws.h clutch) */
-    sl_sig speed;                 /* drive.input = speed: the source's speed */
+    sl_sig speed;                 /* drive.input = speed | motor: the source's (set) speed */
+    sl_sig motor_ff;              /* drive.input = motor: the feed-forward torque */
     sl_sig cap[TR_MAX_ELEMS], torque, load_ramp;  /* torque: the cut factor of the inertia phases */
     int j_shaft[TR_MAX_SHAFTS], n_shaft_I[TR_MAX_SHAFTS];
     int n_planet_I[TR_MAX_SETS][2];
+    int j_planet[TR_MAX_SETS][2], j_load;  /* planet and load 1-junctions (j_load -1: vehicle) */
     int n_elem[TR_MAX_ELEMS];
     int n_src, n_load, n_kout, n_rout, n_load_I;
+    int n_kin, n_rin, n_motor_I;  /* input shaft spring/damper, motor rotor (-1 if none) */
+    int n_mesh_K[TR_MAX_SETS][4], n_mesh_R[TR_MAX_SETS][4];  /* every mesh's spring, damper */
     int n_R[96], nR;
     int x_load;               /* state index of the load (wheel) momentum */
     double J_shaft[TR_MAX_SHAFTS], J_planet[TR_MAX_SETS][2], J_load;

@@ -169,7 +169,8 @@ static void sample(rctx *R, bg_prog *p, double tm, const double *x, double *row)
         }
         row[c + 2] = mode;
     }
-    row[C->c_tin] = t->drive.speed_input ? -bg_node_effort(p, M->n_src) : trb_input_torque(M, tm);
+    row[C->c_tin] = t->drive.speed_input || t->drive.motor_input ? -bg_node_effort(p, M->n_src)
+                                                                 : trb_input_torque(M, tm);
     double Ts = bg_node_effort(p, M->n_kout) + bg_node_effort(p, M->n_rout);
     const double *xd = bg_last_xdot(p);
     double acc = M->x_load >= 0 ? xd[M->x_load] / bg_node_value(M->g, M->n_load_I) : NAN;

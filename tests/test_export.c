@@ -41,6 +41,7 @@
 #include "csv.h"
 #include "export.h"
 #include "testutil.h"
+#include "gb_desc.h"
 #include "run.h"
 
 #define BASELINE "scenarios/baseline.ini"
@@ -140,9 +141,9 @@ static int event_times(const sc_case *c, const run_metrics *m, const traj *a, co
     int n = 0;
     gb_model *M = calloc(1, sizeof *M);
     sl_err e = {0};
-    assert_int_equal(gb_build(&c->P.gb, M, &e), 0);
+    assert_int_equal(gb_model_build(&c->P.gb, M, &e), 0);
     for (int i = 0; i < M->nbreaks && n < max; i++) ev[n++] = M->breaks[i];
-    gb_free(M);
+    gb_model_free(M);
     free(M);
     if (n < max) ev[n++] = 0;
     if (n < max && isfinite(m->shift_start)) ev[n++] = m->shift_start;

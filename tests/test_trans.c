@@ -378,20 +378,19 @@ static void keep_tr(void *ctx, const double *row, int ncols)
 }
 
 /* Issue 14 item 2: scenarios/transmissions/study.ini, the study's gearbox as
-** a transmission description built by trans_build.c, gives the trajectories
-** of scenarios/baseline.ini (src/gearbox.c) within 1e-6 of each signal's
-** range. Both are solved tightly (rtol 1e-12): at the default tolerances the
-** two solver paths (different state order, the one-way clutch's switching)
-** differ by more than that, the equations do not. */
+** a transmission description, gives the trajectories of scenarios/baseline.ini
+** within 1e-6 of each signal's range, at the scenarios' own solver
+** tolerances. Both are built by the one builder (trans_build.c; baseline.ini
+** through its translation, gb_desc.c), so they have the same equations in
+** the same state order; what differs is that study.ini gives the derived
+** values rounded to 10 digits. */
 static void test_study_matches_baseline(void **st)
 {
     (void)st;
-    const char *sets[] = {"sim.rtol=1e-12", "sim.atol_speed=1e-10", "sim.atol_torque=1e-8",
-                          "sim.max_steps=5000000"};
     sl_err e = {0};
-    scenario *b = sc_load("scenarios/baseline.ini", sets, 4, &e);
+    scenario *b = sc_load("scenarios/baseline.ini", NULL, 0, &e);
     if (!b) fail_msg("%s", e.msg);
-    scenario *s = sc_load("scenarios/transmissions/study.ini", sets, 4, &e);
+    scenario *s = sc_load("scenarios/transmissions/study.ini", NULL, 0, &e);
     if (!s) fail_msg("%s", e.msg);
     rows rb = {0}, rs = {0};
     run_metrics m;

@@ -1,0 +1,262 @@
+/*
+** gb_desc.c -- the study's gearbox as a transmission description, built by
+** trb_build; the study's trajectory columns from the built model (gb_desc.h).
+*/
+#include "gb_desc.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <stdio.h>
+#include <string.h>
+
+enum { SH_SUN, SH_CARRIER, SH_RING };
+enum { EL_CL, EL_OWC };
+
+/* Load torque at the ring for speed w (N*m): the load law T0 + c1 w + c2 w|w|. */
+static double load_at(const gb_params *P, double w)
+{
+    return P->T_load + P->c1_load * w + P->c2_load * w * fabs(w);
+}
+
+/* A schedule table from (time, value) pairs. A point out of time order is
+** left out, as the study's builder always did (sig_table_add refuses it). */
+static void table(sl_sig *s, const double *tv, int n)
+{
+    memset(s, 0, sizeof *s);
+    for (int i = 0; i < n; i++) (void)sig_table_add(s, tv[2 * i], tv[2 * i + 1]);
+}
+
+static void shaft(tr_desc *t, int i, const char *name, int member, double J, double drag)
+{
+    tr_shaft *S = &t->shaft[i];
+    snprintf(S->name, sizeof S->name, "%s", name);
+    S->nmem = 1;
+    S->mem[0] = member;
+    S->J_total = J;
+    S->drag = drag;
+    t->mem_shaft[member] = i;
+}
+
+/* The gear set, its members and the three shafts. */
+static void desc_set(const gb_params *P, const gb_derived *D, tr_desc *t)
+{
+    tr_gearset *G = &t->set[0];
+    t->nsets = 1;
+    snprintf(G->name, sizeof G->name, "DP");
+    G->type = TR_DOUBLE_PINION;
+    G->z[TR_G_SUN] = P->zs, G->z[TR_G_RING] = P->zr, G->z[TR_G_P1] = P->zp1,
+    G->z[TR_G_P2] = P->zp2;
+    G->x[TR_G_SUN] = P->x_s, G->x[TR_G_RING] = P->x_r, G->x[TR_G_P1] = P->x_p1,
+    G->x[TR_G_P2] = P->x_p2;
+    G->planets = P->nplanets;
+    G->module_mm = P->module_mm;
+    G->alpha_deg = P->alpha_deg;
+    G->face_mm = P->face_mm;
+    G->nmem = 3;
+    G->nmesh = 3;
+    static const int ma[3] = {TR_G_SUN, TR_G_P1, TR_G_P2}, mb[3] = {TR_G_P1, TR_G_P2, TR_G_RING};
+    for (int q = 0; q < 3; q++) {
+        G->mesh_a[q] = ma[q];
+        G->mesh_b[q] = mb[q];
+        G->mesh[q] = D->mesh[q];
+        G->k_mesh[q] = D->k_mesh[q];
+        G->c_mesh[q] = D->c_mesh[q];
+    }
+    G->rb[TR_G_SUN] = D->rb_s, G->rb[TR_G_P1] = D->rb_p1, G->rb[TR_G_P2] = D->rb_p2,
+    G->rb[TR_G_RING] = D->rb_r;
+    G->orbit[0] = D->a1;
+    G->orbit[1] = D->a3;
+    G->J[TR_G_SUN] = D->J_s, G->J[TR_G_RING] = D->J_r, G->J[TR_NG] = D->J_c;
+    G->J[TR_G_P1] = D->J_p1 / P->nplanets, G->J[TR_G_P2] = D->J_p2 / P->nplanets;
+    G->J_lumped[0] = D->J_p1;
+    G->J_lumped[1] = D->J_p2;
+    G->mass_p[0] = D->m_p1;
+    G->mass_p[1] = D->m_p2;
+    G->c_planet = P->c_planet * P->s_damp;
+    G->mesh_zeta = P->mesh_zeta;
+    t->nmembers = 3;
+    for (int i = 0; i < 3; i++) {
+        G->member[i] = i;
+        t->mem_set[i] = 0;
+        t->mem_local[i] = i;
+        snprintf(t->mem_name[i], sizeof t->mem_name[i], "DP.%s", tr_member_name(G->type, i));
+    }
+    /* members: 0 sun, 1 ring, 2 carrier (tr_member_name) */
+    double cb = P->c_bearing * P->s_damp;
+    t->nshafts = 3;
+    shaft(t, SH_SUN, "sun", 0, D->J_s, cb);
+    shaft(t, SH_CARRIER, "carrier", 2, D->J_c, cb);
+    shaft(t, SH_RING, "ring", 1, D->J_r, cb);
+    t->input = SH_SUN;
+    t->output = SH_RING;
+}
+
+/* The two gears and their kinematics (per unit input speed, closed form). */
+static void desc_gears(const gb_params *P, tr_desc *t)
+{
+    t->ngears = 2;
+    tr_gear *g1 = &t->gear[0], *g2 = &t->gear[1];
+    snprintf(g1->name, sizeof g1->name, "1");
+    snprintf(g2->name, sizeof g2->name, "2");
+    g1->neng = 1, g1->eng[0] = EL_OWC;
+    g2->neng = 1, g2->eng[0] = EL_CL;
+    double wr = (double)P->zs / P->zr; /* 1st: carrier held, ring = zs/zr of the sun */
+    g1->shaft_w[SH_SUN] = 1, g1->shaft_w[SH_CARRIER] = 0, g1->shaft_w[SH_RING] = wr;
+    g1->ratio = 1 / wr;
+    g1->slip[EL_CL] = wr;
+    g1->spin[0][0] = -(double)P->zs / P->zp1;
+    g1->spin[0][1] = (double)P->zs / P->zp2;
+    for (int i = 0; i < 3; i++) g2->shaft_w[i] = 1;
+    g2->ratio = 1;
+    g2->slip[EL_OWC] = 1;
+}
+
+int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
+{
+    (void)e;
+    memset(t, 0, sizeof *t);
+    snprintf(t->name, sizeof t->name, "study double-pinion gearbox");
+    desc_set(P, D, t);
+    desc_gears(P, t);
+    double ts = P->t_shift, dd = P->d_shift, tl = P->t_launch;
+    /* the shift clutch ring -> carrier: the derived schedule (zero until the
+    ** shift, a ramp over ramp_fraction to the held torque, held with a margin,
+    ** then full capacity) */
+    t->nelems = 2;
+    tr_element *C = &t->elem[EL_CL], *O = &t->elem[EL_OWC];
+    snprintf(C->name, sizeof C->name, "CL");
+    C->type = TR_CLUTCH;
+    C->a = SH_RING, C->b = SH_CARRIER;
+    C->capacity = P->cap_max;
+    C->kf = P->kf, C->peak = P->peak, C->tau_s = P->tau;
+    C->friction_factor = P->friction_factor > 0 ? P->friction_factor : 1;
+    double th_end = ts + dd * (1 + P->hold_margin);
+    double cap[] = {0, 0, ts, 0, ts + P->ramp_fraction * dd, D->T_hold, th_end, D->T_hold,
+                    th_end + 0.2, P->cap_max};
+    table(&C->schedule, cap, 5);
+    C->has_schedule = 1;
+    snprintf(O->name, sizeof O->name, "OWC");
+    O->type = TR_OWC;
+    O->a = SH_CARRIER, O->b = -1;
+    O->ko = P->ko * P->s_stiff, O->co = P->co * P->s_damp;
+    O->capacity = P->cap_max;
+    O->friction_factor = 1;
+    /* the drive: launch in 1st, one upshift released by the OWC's overrun */
+    tr_drive *R = &t->drive;
+    R->launch = 0;
+    R->launch_s = tl;
+    R->w_in = P->w_in;
+    R->k_in = D->k_in, R->c_in = D->c_in;
+    R->J_output = D->J_o;
+    R->k_output = D->k_out, R->c_output = D->c_out;
+    R->c_load_drag = P->c_bearing * P->s_damp;
+    R->load_torque = P->T_load, R->load_c1 = P->c1_load, R->load_c2 = P->c2_load;
+    R->torque_fraction = 0.2;
+    if (P->scheme == 'B') {
+        /* the motor: PI on its rotor, feed-forward: the low-gear demand, a
+        ** pre-shift cut, during the inertia phase the sun's share (kappa-1) of
+        ** the held clutch torque, then the high-gear demand */
+        R->motor_input = 1;
+        R->motor_kp = P->motor_kp * P->s_damp;
+        R->motor_ki = P->motor_ki * P->s_damp;
+        R->motor_tmax = P->motor_tmax;
+        R->J_motor = D->J_m;
+        double wr0 = P->w_in * P->zs / P->zr;
+        double Tlow = load_at(P, wr0) * P->zs / P->zr, Thigh = load_at(P, P->w_in);
+        double Tsh = (D->kappa - 1) * D->T_hold;
+        double ff[] = {0, 0, tl, Tlow, ts - P->b_pre, Tlow, ts, Tlow * (1 - P->b_cut),
+                       ts + P->ramp_fraction * dd, Tsh, ts + dd, Tsh, ts + dd + 0.3, Thigh};
+        table(&R->motor_ff, ff, 7);
+    } else {
+        R->speed_input = 1;
+    }
+    t->nshifts = 1;
+    tr_shift *S = &t->shift[0];
+    S->from = 0, S->to = 1;
+    S->start = ts, S->duration = dd;
+    S->off = EL_OWC, S->on = EL_CL;
+    return 0;
+}
+
+int gb_model_build(const gb_params *P, gb_model *M, sl_err *e)
+{
+    M->P = *P;
+    if (gb_derive(P, &M->D, e) != 0) return -1;
+    M->t = sl_calloc(1, sizeof *M->t);
+    if (gb_desc(P, &M->D, M->t, e) != 0 || trb_build(M->t, &M->tm, e) != 0) {
+        free(M->t);
+        M->t = NULL;
+        return -1;
+    }
+    tr_model *T = &M->tm;
+    M->g = T->g;
+    M->prog = T->prog;
+    M->s_in = &T->speed;
+    M->s_cap = &T->cap[EL_CL];
+    M->s_load = &T->load_ramp;
+    M->s_tff = P->scheme == 'B' ? &T->motor_ff : NULL;
+    M->clutch = &T->plain[EL_CL];
+    M->owc = &T->owc[EL_OWC];
+    M->n_src = T->n_src;
+    M->n_sun = T->n_shaft_I[SH_SUN];
+    M->n_p1 = T->n_planet_I[0][0];
+    M->n_p2 = T->n_planet_I[0][1];
+    M->n_car = T->n_shaft_I[SH_CARRIER];
+    M->n_ring = T->n_shaft_I[SH_RING];
+    M->n_out = T->n_load_I;
+    M->n_clutch = T->n_elem[EL_CL];
+    M->n_owc = T->n_elem[EL_OWC];
+    M->n_load = T->n_load;
+    M->n_kin = T->n_kin;
+    M->n_kout = T->n_kout;
+    M->n_rout = T->n_rout;
+    for (int i = 0; i < 3; i++) {
+        M->n_m[i] = T->n_mesh_K[0][i];
+        M->n_rm[i] = T->n_mesh_R[0][i];
+    }
+    M->x_out = T->x_load;
+    M->n_Rs = T->n_R;
+    M->nR = T->nR;
+    M->breaks = T->breaks;
+    M->nbreaks = T->nbreaks;
+    return 0;
+}
+
+void gb_model_free(gb_model *M)
+{
+    trb_free(&M->tm);
+    M->g = NULL;
+    M->prog = NULL;
+    free(M->t);
+    M->t = NULL;
+}
+
+void gb_model_sample(gb_model *M, double t, const double *x, double *row)
+{
+    bg_prog *p = M->prog;
+    bg_eval_all(p, t, x);
+    double wc = bg_node_flow(p, M->n_car);
+    row[GB_T] = t;
+    row[GB_SUN] = bg_node_flow(p, M->n_sun);
+    row[GB_P1] = bg_node_flow(p, M->n_p1) - wc;
+    row[GB_P2] = bg_node_flow(p, M->n_p2) - wc;
+    row[GB_CAR] = wc;
+    row[GB_RING] = bg_node_flow(p, M->n_ring);
+    row[GB_OUT] = bg_node_flow(p, M->n_out);
+    /* the motor's R element sees the rotor speed; the speed source's flow is
+    ** taken out of it */
+    row[GB_IN] = (M->P.scheme == 'B' ? 1 : -1) * bg_node_flow(p, M->n_src);
+    row[GB_T_IN] = -bg_node_effort(p, M->n_src);
+    row[GB_T_CL] = bg_node_effort(p, M->n_clutch);
+    row[GB_T_OWC] = -bg_node_effort(p, M->n_owc);
+    row[GB_SLIP] = bg_node_flow(p, M->n_clutch);
+    row[GB_CAP] = sig_value(M->s_cap, t);
+    /* output shaft torque: spring + damper on the relative-speed junction */
+    row[GB_T_SHAFT] = bg_node_effort(p, M->n_kout) + bg_node_effort(p, M->n_rout);
+    for (int i = 0; i < 3; i++)
+        row[GB_F1 + i] = bg_node_effort(p, M->n_m[i]) + bg_node_effort(p, M->n_rm[i]);
+    /* output acceleration: the load momentum derivative over its inertia */
+    row[GB_OUT_ACC] = M->x_out >= 0 ? bg_last_xdot(p)[M->x_out] / M->D.J_o : NAN;
+    row[GB_CL_MODE] = M->clutch->mode;
+    row[GB_OWC_MODE] = M->owc->mode;
+}
