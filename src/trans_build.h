@@ -3,16 +3,29 @@
 ** (trans.h), and its shift scheduler.
 **
 ** Graph: one 1-junction with an I element per shaft (the members' inertias,
-** planet orbit masses on the carriers, drums, the engine on the input), one
-** per planet type (N planets lumped, absolute speed); every mesh a 0-junction
-** of its deflection rate in the carrier frame (physics.md 1.1) with a
-** spring (ISO 6336 c_gamma_alpha, N meshes in parallel) and a damper;
-** grounded shafts are zero-flow sources; clutches are law-driven R elements
-** on the relative speed of their shafts, brakes on their shaft's speed,
-** one-way clutches the ratchet law of physics.md 3; the input is an effort
-** source (engine torque schedule) with a viscous drag; the output drives a
-** load inertia through a spring-damper, or with a vehicle the wheels through
-** the final drive and the half-shafts, with rolling, grade and drag loads.
+** planet orbit masses on the carriers, drums, the engine on the input; or
+** the shaft's given inertia_total), one per planet type (N planets lumped,
+** absolute speed); every mesh a 0-junction of its deflection rate in the
+** carrier frame (physics.md 1.1) with a spring (ISO 6336 c_gamma_alpha, N
+** meshes in parallel, or given) and a damper (a damping ratio on the two
+** wheels' reduced mass, or given); grounded shafts are zero-flow sources;
+** clutches are law-driven R elements on the relative speed of their shafts,
+** brakes on their shaft's speed, one-way clutches the ratchet law of
+** physics.md 3; the input is an effort source (engine torque schedule), or a
+** speed source / a PI speed-governed motor on its rotor (feed-forward table)
+** through an input shaft ("shaft_in"); the output drives a load inertia
+** ("J_out", with its drag "R_out") through the output shaft ("drive"), or with
+** a vehicle the wheels through the final drive and the half-shafts, with
+** rolling, grade and drag loads. Drags are R elements only when positive.
+**
+** The node order is fixed, and with it the state order (bg.h): per gearset
+** its sun shaft(s), its planets, its carrier shaft, its ring shaft (each
+** shaft once, with its drag); the shafts no set reaches; the load inertia;
+** the input; per gearset its meshes and planet bearings; the elements in
+** description order; the output. A one-set transmission names its planets
+** p1/p2, meshes m1.. and bearings pb1/pb2 (more sets: PS1.p1, m_PS1_1,
+** PS1.pb1). For the study's gearbox translated by gb_desc.c this is the
+** graph, names and state order its own builder had (gb_desc.h).
 **
 ** Scheduler: for each shift of the drive, from the gear table (offgoing and
 ** oncoming elements) and a rigid reduced model of the transmission:
