@@ -865,7 +865,7 @@ static void row_exprs(gen *G, char rows[GB_NCOLS][160])
     gb_model *M = G->M;
     char a[64], b[64];
     snprintf(rows[GB_T], 160, "t");
-    if (M->P.scheme == 'B') node_var(G, M->n_src, 1, 1, rows[GB_IN], 160);
+    if (M->t->drive.motor_input) node_var(G, M->n_src, 1, 1, rows[GB_IN], 160);
     else node_var(G, M->n_src, 1, -1, rows[GB_IN], 160);
     node_var(G, M->n_src, 0, -1, rows[GB_T_IN], 160);
     node_var(G, M->n_sun, 1, 1, rows[GB_SUN], 160);

@@ -194,7 +194,7 @@ int gb_model_build(const gb_params *P, gb_model *M, sl_err *e)
     M->s_in = &T->speed;
     M->s_cap = &T->cap[EL_CL];
     M->s_load = &T->load_ramp;
-    M->s_tff = P->scheme == 'B' ? &T->motor_ff : NULL;
+    M->s_tff = M->t->drive.motor_input ? &T->motor_ff : NULL;
     M->clutch = &T->plain[EL_CL];
     M->owc = &T->owc[EL_OWC];
     M->n_src = T->n_src;
@@ -245,7 +245,7 @@ void gb_model_sample(gb_model *M, double t, const double *x, double *row)
     row[GB_OUT] = bg_node_flow(p, M->n_out);
     /* the motor's R element sees the rotor speed; the speed source's flow is
     ** taken out of it */
-    row[GB_IN] = (M->P.scheme == 'B' ? 1 : -1) * bg_node_flow(p, M->n_src);
+    row[GB_IN] = (M->t->drive.motor_input ? 1 : -1) * bg_node_flow(p, M->n_src);
     row[GB_T_IN] = -bg_node_effort(p, M->n_src);
     row[GB_T_CL] = bg_node_effort(p, M->n_clutch);
     row[GB_T_OWC] = -bg_node_effort(p, M->n_owc);

@@ -299,7 +299,7 @@ int modal_gearbox(const sc_case *c, modal_result *out, gb_derived *D, sl_err *e)
     double tp[3] = {P->t_shift - 0.01, P->t_shift + 0.5 * P->d_shift, c->P.sim.end};
     const char *what[3] = {"low gear", "shift (inertia phase)", "high gear"};
     modal_input in = {M->n_src, sig_bind(M->s_in), "input speed"};
-    int nu = P->scheme == 'B' ? 0 : 1;
+    int nu = M->t->drive.speed_input; /* a speed source is the one input */
     double t = 0;
     int k;
     for (k = 0; k < 3; k++) {
