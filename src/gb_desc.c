@@ -116,6 +116,7 @@ int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
     (void)e;
     memset(t, 0, sizeof *t);
     snprintf(t->name, sizeof t->name, "study double-pinion gearbox");
+    t->s_damp = t->s_stiff = t->s_inertia = 1; /* the scalings are gb_derive's */
     desc_set(P, D, t);
     desc_gears(P, t);
     double ts = P->t_shift, dd = P->d_shift, tl = P->t_launch;

@@ -23,7 +23,8 @@
 **                from the held torque and the load law); the output shaft
 **                with the driveline to the load inertia (drag), load law
 **                T0 + c1 w + c2 w|w| switched on over the launch.
-** trb_build then emits exactly the graph the study's own builder did (same
+** The description's own scale factors stay 1 (gb_derive applies the
+** study's). trb_build then emits exactly the graph the study's own builder did (same
 ** nodes, names, bonds and order, hence the same 12/13/14 states in the same
 ** order: p.J_sun p.J_p1 p.J_p2 p.J_carrier p.J_ring p.J_out, q.K_shaft_in
 ** q.K_m1..3 q.K_drive, the law states), so the trajectories are unchanged.

@@ -58,6 +58,9 @@ static const tkey KEYS[] = {
     {"transmission", "output", "(required)", "", "the output shaft (to the load or the vehicle)", 0},
     {"transmission", "slip_warn_per_input", "0", "", "warn when an open element slips faster than this per unit input speed (0 = no check)", 0},
     {"transmission", "spin_warn_per_input", "0", "", "warn when a planet spins faster than this relative to its carrier per unit input speed (0 = no check)", 0},
+    {"transmission", "scale_damping", "1", "", "multiplier on every damping: drags, bearings, mesh/shaft/half-shaft dampers, one-way clutch c_o, motor gains (derived mesh damping from the unscaled stiffness and inertias)", 0},
+    {"transmission", "scale_stiffness", "1", "", "multiplier on every stiffness: meshes, input/output shafts, half-shafts, one-way clutch k_o", 0},
+    {"transmission", "scale_inertia", "1", "", "multiplier on every inertia: shafts, planets, load or vehicle, motor rotor", 0},
     {"gearset.NAME", "type", "(required)", "", "simple | double_pinion | ravigneaux", ALLK},
     {"gearset.NAME", "z_sun", "(required)", "", "sun teeth (simple, double_pinion)", 3},
     {"gearset.NAME", "z_sun_small", "(required)", "", "small sun teeth (ravigneaux; meshes the short pinions)", 4},
@@ -1309,6 +1312,10 @@ static int parse_all(pctx *P)
         return fail_kv(P, get(P, "transmission", "output"), "the output is the input shaft");
     if (num(P, "transmission", "slip_warn_per_input", 0, 0, 1e3, &t->slip_limit) != 0) return -1;
     if (num(P, "transmission", "spin_warn_per_input", 0, 0, 1e3, &t->spin_limit) != 0) return -1;
+    if (num(P, "transmission", "scale_damping", 1, 0.01, 100, &t->s_damp) != 0 ||
+        num(P, "transmission", "scale_stiffness", 1, 0.01, 100, &t->s_stiff) != 0 ||
+        num(P, "transmission", "scale_inertia", 1, 0.01, 100, &t->s_inertia) != 0)
+        return -1;
     if (parse_elements(P) != 0) return -1;
     if (parse_gears(P) != 0) return -1;
     for (int g = 0; g < t->ngears; g++)

@@ -145,6 +145,7 @@ typedef struct tr_desc {
     tr_vehicle veh;
     double slip_limit;        /* [limits] open_slip_rad_s per unit input (warning), 0 = none */
     double spin_limit;        /* [limits] planet_spin per unit input (warning), 0 = none */
+    double s_damp, s_stiff, s_inertia;  /* scale_damping/_stiffness/_inertia (0 reads as 1) */
 } tr_desc;
 
 struct scenario;

@@ -512,7 +512,7 @@ static void emit_shaft(bb *B, tr_model *M, int i)
     M->n_shaft_I[i] = N(B, BG_I, buf, M->J_shaft[i]);
     L(B, M->j_shaft[i], M->n_shaft_I[i]);
     int engine = i == t->input && !D->speed_input && !D->motor_input;
-    double c = engine ? D->c_engine : t->shaft[i].drag;
+    double c = M->sd * (engine ? D->c_engine : t->shaft[i].drag);
     if (c > 0) {
         snprintf(buf, sizeof buf, "R_%s", t->shaft[i].name);
         int r = N(B, BG_R, buf, c);
@@ -562,10 +562,10 @@ static void emit_inertias(bb *B, tr_model *M)
     M->j_load = -1;
     if (!t->veh.present) {
         M->j_load = N(B, BG_J1, "1_out", 0);
-        M->n_load_I = N(B, BG_I, "J_out", t->drive.J_output);
+        M->n_load_I = N(B, BG_I, "J_out", M->J_load);
         L(B, M->j_load, M->n_load_I);
         if (t->drive.c_load_drag > 0) {
-            int r = N(B, BG_R, "R_out", t->drive.c_load_drag);
+            int r = N(B, BG_R, "R_out", M->sd * t->drive.c_load_drag);
             L(B, M->j_load, r);
             addR(M, r);
         }
@@ -594,10 +594,11 @@ static void emit_input(bb *B, tr_model *M, sl_err *e)
     int js;
     if (D->motor_input) {
         js = N(B, BG_J1, "1_motor", 0);
-        M->n_motor_I = N(B, BG_I, "J_motor", D->J_motor);
+        M->n_motor_I = N(B, BG_I, "J_motor", M->si * D->J_motor);
         L(B, js, M->n_motor_I);
         M->motor_ff = D->motor_ff;
-        law_motor(&M->motor, D->motor_kp, D->motor_ki, D->motor_tmax, &M->motor_ff, &M->speed);
+        law_motor(&M->motor, M->sd * D->motor_kp, M->sd * D->motor_ki, D->motor_tmax, &M->motor_ff,
+                  &M->speed);
         M->n_src = N(B, BG_R, "MOTOR", 0);
         L(B, js, M->n_src);
         if (!B->fail) bg_set_law(M->g, M->n_src, &M->motor, e);
@@ -607,8 +608,8 @@ static void emit_input(bb *B, tr_model *M, sl_err *e)
         L(B, M->n_src, js);
         if (!B->fail) bg_set_signal(M->g, M->n_src, sig_bind(&M->speed), e);
     }
-    spring_damper(B, M, "shaft_in", js, M->j_shaft[t->input], D->k_in, D->c_in, &M->n_kin,
-                  &M->n_rin);
+    spring_damper(B, M, "shaft_in", js, M->j_shaft[t->input], M->sk * D->k_in, M->sd * D->c_in,
+                  &M->n_kin, &M->n_rin);
 }
 
 /* Every mesh of set s in the carrier frame, then its planet bearings. */
@@ -644,12 +645,15 @@ static void emit_meshes(bb *B, tr_model *M, int s)
             j3[0] = jj[0], j3[1] = jj[1], j3[2] = jc;
             c3[0] = ra, c3[1] = rbb, c3[2] = -(ra + rbb);
         }
-        double k = G->k_mesh[q] > 0 ? G->k_mesh[q] : G->planets * G->mesh[q].k_lin;
-        double c = G->c_mesh[q];
-        if (!(c > 0)) {
-            double me = 1.0 / (ra * ra / Jw[0] + rbb * rbb / Jw[1]);
-            c = 2 * (G->mesh_zeta > 0 ? G->mesh_zeta : 0.05) * sqrt(k * me);
+        /* stiffness and damping before scaling; a derived damping from the
+        ** unscaled stiffness and inertias, so the scale factors act alone */
+        double k0 = G->k_mesh[q] > 0 ? G->k_mesh[q] : G->planets * G->mesh[q].k_lin;
+        double c = M->sd * G->c_mesh[q];
+        if (!(G->c_mesh[q] > 0)) {
+            double me = 1.0 / (ra * ra / (Jw[0] / M->si) + rbb * rbb / (Jw[1] / M->si));
+            c = M->sd * 2 * (G->mesh_zeta > 0 ? G->mesh_zeta : 0.05) * sqrt(k0 * me);
         }
+        double k = M->sk * k0;
         if (t->nsets > 1) snprintf(buf, sizeof buf, "m_%s_%d", G->name, q + 1);
         else snprintf(buf, sizeof buf, "m%d", q + 1);
         mesh(B, M, buf, j3, c3, 3, k, c, &M->n_mesh_K[s][q], &M->n_mesh_R[s][q]);
@@ -661,7 +665,7 @@ static void emit_meshes(bb *B, tr_model *M, int s)
         int z = N(B, BG_J0, buf, 0);
         if (t->nsets > 1) snprintf(buf, sizeof buf, "R_%s.pb%d", G->name, k + 1);
         else snprintf(buf, sizeof buf, "R_pb%d", k + 1);
-        int r = N(B, BG_R, buf, G->c_planet);
+        int r = N(B, BG_R, buf, M->sd * G->c_planet);
         L(B, M->j_planet[s][k], z);
         L(B, z, jc);
         L(B, z, r);
@@ -677,7 +681,7 @@ static void emit_element(bb *B, tr_model *M, int k, sl_err *e)
     bg_law *law;
     char buf[96];
     if (E->type == TR_OWC) {
-        law_owc(&M->owc[k], E->ko, E->co);
+        law_owc(&M->owc[k], M->sk * E->ko, M->sd * E->co);
         law = &M->owc[k];
     } else if (E->has_schedule) {
         law_clutch(&M->plain[k], E->kf, E->peak, E->tau_s, &M->cap[k]);
@@ -729,15 +733,18 @@ static void emit_output(bb *B, tr_model *M, sl_err *e)
         L(B, jo, tf);
         L(B, tf, ja);
         jl = N(B, BG_J1, "1_wheels", 0);
-        M->n_load_I = N(B, BG_I, "J_vehicle", V->mass * V->wheel_r * V->wheel_r + V->J_wheels);
+        M->n_load_I = N(B, BG_I, "J_vehicle",
+                        M->si * (V->mass * V->wheel_r * V->wheel_r + V->J_wheels));
         L(B, jl, M->n_load_I);
-        spring_damper(B, M, "halfshafts", ja, jl, V->k_half, V->c_half, &M->n_kout, &M->n_rout);
+        spring_damper(B, M, "halfshafts", ja, jl, M->sk * V->k_half, M->sd * V->c_half,
+                      &M->n_kout, &M->n_rout);
         double th = atan(V->grade_pct / 100), r = V->wheel_r;
         law_load(&M->load, V->mass * 9.81 * (V->crr * cos(th) + sin(th)) * r, 0,
                  0.5 * V->rho_air * V->cd_a * r * r * r, &M->load_ramp);
     } else {
         jl = M->j_load;
-        spring_damper(B, M, "drive", jo, jl, D->k_output, D->c_output, &M->n_kout, &M->n_rout);
+        spring_damper(B, M, "drive", jo, jl, M->sk * D->k_output, M->sd * D->c_output, &M->n_kout,
+                      &M->n_rout);
         law_load(&M->load, D->load_torque, D->load_c1, D->load_c2, &M->load_ramp);
     }
     M->n_load = N(B, BG_R, "LOAD", 0);
@@ -783,11 +790,14 @@ int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
     M->t = t;
     const tr_drive *D = &t->drive;
     int src_shaft = D->speed_input || D->motor_input;
+    M->sd = t->s_damp > 0 ? t->s_damp : 1;
+    M->sk = t->s_stiff > 0 ? t->s_stiff : 1;
+    M->si = t->s_inertia > 0 ? t->s_inertia : 1;
     /* inertias */
     for (int i = 0; i < t->nshafts; i++) {
         const tr_shaft *S = &t->shaft[i];
         if (S->J_total > 0) {
-            M->J_shaft[i] = S->J_total;
+            M->J_shaft[i] = M->si * S->J_total;
             continue;
         }
         double J = S->J_extra;
@@ -804,19 +814,20 @@ int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
             else J += G->J[TR_G_SUN];
         }
         if (i == t->input && !src_shaft) J += D->J_engine;
-        M->J_shaft[i] = J > 1e-4 ? J : 1e-4;
+        M->J_shaft[i] = M->si * (J > 1e-4 ? J : 1e-4);
     }
     for (int s = 0; s < t->nsets; s++)
         for (int k = 0; k < nplanet_types(&t->set[s]); k++)
-            M->J_planet[s][k] = t->set[s].J_lumped[k] > 0
-                                    ? t->set[s].J_lumped[k]
-                                    : t->set[s].planets * t->set[s].J[k ? TR_G_P2 : TR_G_P1];
+            M->J_planet[s][k] =
+                M->si * (t->set[s].J_lumped[k] > 0
+                             ? t->set[s].J_lumped[k]
+                             : t->set[s].planets * t->set[s].J[k ? TR_G_P2 : TR_G_P1]);
     if (t->veh.present) {
         const tr_vehicle *V = &t->veh;
-        M->J_load = (V->mass * V->wheel_r * V->wheel_r + V->J_wheels) /
+        M->J_load = M->si * (V->mass * V->wheel_r * V->wheel_r + V->J_wheels) /
                     (V->final_drive * V->final_drive);
     } else {
-        M->J_load = D->J_output;
+        M->J_load = M->si * D->J_output;
     }
     for (int k = 0; k < t->nelems; k++) {
         trb_claw *c = &M->claw[k];

@@ -77,7 +77,8 @@ typedef struct tr_model {
     int n_mesh_K[TR_MAX_SETS][4], n_mesh_R[TR_MAX_SETS][4];  /* every mesh's spring, damper */
     int n_R[96], nR;
     int x_load;               /* state index of the load (wheel) momentum */
-    double J_shaft[TR_MAX_SHAFTS], J_planet[TR_MAX_SETS][2], J_load;
+    double J_shaft[TR_MAX_SHAFTS], J_planet[TR_MAX_SETS][2], J_load;  /* scaled */
+    double sd, sk, si;        /* the description's damping, stiffness, inertia scale factors */
     trb_phase ph[TR_MAX_SHIFTS];
     double breaks[256];
     int nbreaks;

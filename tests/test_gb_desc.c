@@ -215,10 +215,41 @@ static void test_motor(void **st)
     print_message("scheme B / input = motor: worst %.2e of a range\n", compare(bs, 1, ss, 2));
 }
 
+/* The description's scale factors against the study's scale.* keys: the
+** same physics (the held clutch torque gb_derive solves for the scaled
+** gearbox is given as the capacity schedule), the derived values rounded in
+** a different order, so both are solved tightly. */
+static void test_scales(void **st)
+{
+    (void)st;
+    sl_err e = {0};
+    const char *bs[] = {"scale.damping=1.2", "scale.stiffness=0.9", "scale.inertia=1.1",
+                        "sim.rtol=1e-10", "sim.atol_speed=1e-8", "sim.atol_torque=1e-6",
+                        "sim.max_steps=5000000"};
+    scenario *b = load("scenarios/baseline.ini", bs, 3);
+    gb_model *M = sl_calloc(1, sizeof *M);
+    if (gb_model_build(&b->cases[0].P.gb, M, &e) != 0) fail_msg("%s", e.msg);
+    const sl_sig *f = &M->t->elem[0].schedule;
+    char cap[1024];
+    size_t w = (size_t)snprintf(cap, sizeof cap, "element.CL.capacity_schedule=");
+    for (int i = 0; i < f->n && w < sizeof cap; i++)
+        w += (size_t)snprintf(cap + w, sizeof cap - w, "%s%.17g:%.17g", i ? ", " : "", f->t[i],
+                              f->v[i]);
+    print_message("held torque %.3f N*m (nominal 313.333)\n", M->D.T_hold);
+    assert_true(fabs(M->D.T_hold - 313.333) > 1);
+    gb_model_free(M);
+    free(M);
+    sc_free(&b);
+    const char *ss[] = {"transmission.scale_damping=1.2", "transmission.scale_stiffness=0.9",
+                        "transmission.scale_inertia=1.1", cap, bs[3], bs[4], bs[5], bs[6]};
+    print_message("scales: worst %.2e of a range\n", compare(bs, 7, ss, 8));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_same_graph), cmocka_unit_test(test_default),
-        cmocka_unit_test(test_lag_and_friction), cmocka_unit_test(test_motor)};
+        cmocka_unit_test(test_lag_and_friction), cmocka_unit_test(test_motor),
+        cmocka_unit_test(test_scales)};
     return cmocka_run_group_tests_name("gb_desc", tests, NULL, NULL);
 }
