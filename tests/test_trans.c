@@ -382,8 +382,9 @@ static void keep_tr(void *ctx, const double *row, int ncols)
 ** within 1e-6 of each signal's range, at the scenarios' own solver
 ** tolerances. Both are built by the one builder (trans_build.c; baseline.ini
 ** through its translation, gb_desc.c), so they have the same equations in
-** the same state order; what differs is that study.ini gives the derived
-** values rounded to 10 digits. */
+** the same state order, and study.ini gives the derived values to 17 digits
+** (the same doubles): the measured difference is 0 (tests/test_gb_desc.c
+** also compares the two graphs node for node). */
 static void test_study_matches_baseline(void **st)
 {
     (void)st;
