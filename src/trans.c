@@ -669,7 +669,8 @@ static int parse_shafts(pctx *P)
                              TR_MAX_SHAFTS);
         tr_shaft *S = &t->shaft[t->nshafts];
         memset(S, 0, sizeof *S);
-        snprintf(S->name, sizeof S->name, "%s", t->mem_name[m]);
+        /* the member's name, cut to a shaft name (S is zeroed) */
+        memcpy(S->name, t->mem_name[m], strnlen(t->mem_name[m], sizeof S->name - 1));
         S->mem[S->nmem++] = m;
         S->drag = 2e-3;
         S->at = t->set[t->mem_set[m]].at;
@@ -1277,7 +1278,9 @@ static int parse_all(pctx *P)
             G->member[k] = m;
             t->mem_set[m] = i;
             t->mem_local[m] = k;
-            snprintf(t->mem_name[m], sizeof t->mem_name[m], "%s.%s", G->name,
+            char gname[TR_NAME]; /* a copy: -Wrestrict cannot tell G->name from t */
+            memcpy(gname, G->name, sizeof gname);
+            snprintf(t->mem_name[m], sizeof t->mem_name[m], "%s.%s", gname,
                      tr_member_name(G->type, k));
         }
         t->nsets++;
