@@ -130,7 +130,7 @@ int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
     C->a = SH_RING, C->b = SH_CARRIER;
     C->capacity = P->cap_max;
     C->kf = P->kf, C->peak = P->peak, C->tau_s = P->tau;
-    C->friction_factor = P->friction_factor > 0 ? P->friction_factor : 1;
+    C->mu_factor = P->friction_factor > 0 ? P->friction_factor : 1;
     double th_end = ts + dd * (1 + P->hold_margin);
     double cap[] = {0, 0, ts, 0, ts + P->ramp_fraction * dd, D->T_hold, th_end, D->T_hold,
                     th_end + 0.2, P->cap_max};
@@ -141,7 +141,7 @@ int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
     O->a = SH_CARRIER, O->b = -1;
     O->ko = P->ko * P->s_stiff, O->co = P->co * P->s_damp;
     O->capacity = P->cap_max;
-    O->friction_factor = 1;
+    O->mu_factor = 1;
     /* the drive: launch in 1st, one upshift released by the OWC's overrun */
     tr_drive *R = &t->drive;
     R->launch = 0;
