@@ -689,8 +689,9 @@ static int parse_shafts(pctx *P)
                              TR_MAX_SHAFTS);
         tr_shaft *S = &t->shaft[t->nshafts];
         memset(S, 0, sizeof *S);
-        /* the member's name, cut to a shaft name (S is zeroed) */
-        memcpy(S->name, t->mem_name[m], strnlen(t->mem_name[m], sizeof S->name - 1));
+        char nm[sizeof t->mem_name[0]]; /* a copy: both live in *t (-Wrestrict) */
+        memcpy(nm, t->mem_name[m], sizeof nm);
+        snprintf(S->name, sizeof S->name, "%.*s", (int)sizeof S->name - 1, nm);
         S->mem[S->nmem++] = m;
         S->drag = 2e-3;
         S->at = t->set[t->mem_set[m]].at;
@@ -1330,9 +1331,9 @@ static int parse_all(pctx *P)
             G->member[k] = m;
             t->mem_set[m] = i;
             t->mem_local[m] = k;
-            char gname[TR_NAME]; /* a copy: -Wrestrict cannot tell G->name from t */
-            memcpy(gname, G->name, sizeof gname);
-            snprintf(t->mem_name[m], sizeof t->mem_name[m], "%s.%s", gname,
+            char gn[sizeof G->name]; /* a copy: both live in *t (-Wrestrict) */
+            memcpy(gn, G->name, sizeof gn);
+            snprintf(t->mem_name[m], sizeof t->mem_name[m], "%s.%s", gn,
                      tr_member_name(G->type, k));
         }
         t->nsets++;
