@@ -115,6 +115,21 @@ struct bg_prog {
     int cache_ok;
     double cache_t;
     double *cache_x, *cache_xd;
+    /* the specialised program (see "Specialised evaluation" below) */
+    double *vs;       /* value slots */
+    int nvs, XS, IS, DS, ZS;
+    int *vroot;       /* per bond variable: the slot holding it ... */
+    double *vsg;      /* ... and its sign: v[i] = vsg[i] * vs[vroot[i]] */
+    struct fop *fops;
+    int nfops;
+    struct fblock *blk;
+    int nblk;
+    int *fsrc;        /* F_LIN terms: slots and coefficients */
+    double *fc;
+    int *xd_slot;     /* xdot[i] = xd_sg[i] * vs[xd_slot[i]] for momenta, displacements */
+    double *xd_sg;
+    int *nf_slot, *ne_slot;  /* per node: its first bond's flow and effort, into it */
+    double *nf_sg, *ne_sg, *nfr_sg;  /* nfr_sg: the flow's own sign (for powers) */
 };
 
 /* ------------------------------------------------------------------------ */
@@ -542,15 +557,26 @@ void bg_prog_free(bg_prog **pp)
     free(p->fdot);
     free(p->cache_x);
     free(p->cache_xd);
+    free(p->vs);
+    free(p->vroot);
+    free(p->vsg);
+    free(p->fops);
+    free(p->blk);
+    free(p->fsrc);
+    free(p->fc);
+    free(p->xd_slot);
+    free(p->xd_sg);
+    free(p->nf_slot);
+    free(p->nf_sg);
     free(p);
     *pp = NULL;
 }
 
-/* Evaluates the ops; probe mode (probe != NULL) computes only the linear
-** junction/TF/GY network: inertia flows and eliminated efforts come from the
-** probe vectors, every other producer gives 0. */
-static void run_ops(bg_prog *p, double t, const double *x, double *xdot, const double *pifl,
-                    const double *pd, unsigned char *taint);
+/* Probes the op list's linear junction/TF/GY network (for the mass matrix):
+** inertia flows and eliminated efforts come from the probe vectors, every
+** other producer gives 0 and taints what depends on it. */
+static void probe_ops(bg_prog *p, const double *pifl, const double *pd, unsigned char *taint);
+static void build_fast(bg_prog *p);
 
 /* Sorts equations into ops (Kahn). Returns -1 with e on an algebraic loop. */
 static int order_eqs(bg_prog *p, eqset *s, sl_err *e)
@@ -1027,7 +1053,7 @@ static int mass_matrix(bg_graph *g, bg_prog *p, sl_err *e)
     for (int k = 0; k < nI; k++) {
         memset(pf, 0, sizeof(double) * (size_t)nI);
         pf[k] = 1;
-        run_ops(p, 0, NULL, NULL, pf, pd, taint);
+        probe_ops(p, pf, pd, taint);
         for (int d = 0; d < nD; d++) p->G[d * nI + k] = p->dsgn[d] * p->v[FV(p->dbond[d])];
     }
     for (int d = 0; d < nD && rc == 0; d++)
@@ -1043,7 +1069,7 @@ static int mass_matrix(bg_graph *g, bg_prog *p, sl_err *e)
         for (int d = 0; d < nD; d++) {
             memset(pd, 0, sizeof(double) * (size_t)nD);
             pd[d] = 1;
-            run_ops(p, 0, NULL, NULL, pf, pd, taint);
+            probe_ops(p, pf, pd, taint);
             for (int k = 0; k < nI; k++) H[k * nD + d] = p->isgn[k] * p->v[EV(p->ibond[k])];
         }
         for (int k = 0; k < nI; k++)
@@ -1111,6 +1137,7 @@ bg_prog *bg_compile(bg_graph *g, sl_err *e)
         return NULL;
     }
     initial_state(g, p);
+    build_fast(p);
     return p;
 }
 
@@ -1118,78 +1145,342 @@ bg_prog *bg_compile(bg_graph *g, sl_err *e)
 ** Evaluation.
 */
 
-static void run_ops(bg_prog *p, double t, const double *x, double *xdot, const double *pifl,
-                    const double *pd, unsigned char *taint)
+static void probe_ops(bg_prog *p, const double *pifl, const double *pd, unsigned char *taint)
 {
     double *v = p->v;
-    const bg_graph *g = p->g;
-    const op *ops = p->ops;
-    int nops = p->nops;
-    if (pifl) {
-        for (int i = 0; i < nops; i++) {
-            const op *o = &ops[i];
-            double val = 0;
-            unsigned char tn = 0;
-            switch (o->type) {
-            case OP_LIN:
-            case OP_COPY:
-            case OP_SCALE:
-                for (int k = 0; k < o->n; k++) {
-                    val += p->lc[o->off + k] * v[p->lsrc[o->off + k]];
-                    tn |= taint[p->lsrc[o->off + k]];
-                }
-                break;
-            case OP_IFLOW: val = o->sgn * pifl[o->a]; break;
-            case OP_DSLOT: val = o->sgn * pd[o->a]; break;
-            default: tn = 1; break;
-            }
-            v[o->dst] = val;
-            taint[o->dst] = tn;
-        }
-        return;
-    }
-    for (int i = 0; i < nops; i++) {
-        const op *o = &ops[i];
-        double val;
+    for (int i = 0; i < p->nops; i++) {
+        const op *o = &p->ops[i];
+        double val = 0;
+        unsigned char tn = 0;
         switch (o->type) {
-        case OP_LIN: {
-            const int *src = p->lsrc + o->off;
-            const double *c = p->lc + o->off;
-            val = 0;
-            for (int k = 0; k < o->n; k++) val += c[k] * v[src[k]];
+        case OP_LIN:
+        case OP_COPY:
+        case OP_SCALE:
+            for (int k = 0; k < o->n; k++) {
+                val += p->lc[o->off + k] * v[p->lsrc[o->off + k]];
+                tn |= taint[p->lsrc[o->off + k]];
+            }
             break;
-        }
-        case OP_COPY: val = v[o->a]; break;
-        case OP_SCALE: val = o->c * v[o->a]; break;
-        case OP_IFLOW: val = o->sgn * p->ifl[o->a]; break;
-        case OP_CEFF: val = o->sgn * o->c * x[o->a]; break;
-        case OP_SRC: {
-            const node *n = &g->nodes[o->node];
-            val = n->has_sig ? n->sig.fn(n->sig.ctx, t, x) : o->c;
-            break;
-        }
-        case OP_RLIN_E: val = o->c * v[o->a]; break;
-        case OP_RLIN_F: val = v[o->a] / o->c; break;
-        case OP_RLAW:
-        case OP_CLAW: {
-            const bg_law *L = g->nodes[o->node].law;
-            double in = o->type == OP_RLAW ? o->sgn * v[o->a] : x[o->a];
-            int zi = p->lawz[o->li];
-            double *zd = xdot ? xdot + zi : p->zscratch;
-            p->lawval[o->li] = in;
-            val = o->sgn * L->cls->eval(L, t, in, x + zi, zd);
-            break;
-        }
-        case OP_TFMOD: {
-            const node *n = &g->nodes[o->node];
-            double m = n->sig.fn(n->sig.ctx, t, x);
-            val = (o->pw > 0 ? m : 1.0 / m) * v[o->a];
-            break;
-        }
-        case OP_DSLOT: val = o->sgn * p->dval[o->a]; break;
-        default: val = 0; break;
+        case OP_IFLOW: val = o->sgn * pifl[o->a]; break;
+        case OP_DSLOT: val = o->sgn * pd[o->a]; break;
+        default: tn = 1; break;
         }
         v[o->dst] = val;
+        taint[o->dst] = tn;
+    }
+}
+
+/* ------------------------------------------------------------------------
+** Specialised evaluation.
+**
+** About half of the op list is copies: a junction's common variable to its
+** other bonds, unit TFs, the signed copy of an inertia flow. bg_compile
+** turns the list into a program over one array of value slots (vs):
+**   [0, 2nb)      the bond variables an op computes
+**   [XS, XS+nx)   the state vector, copied in
+**   [IS, IS+nI)   the inertia flows (M^-1 x, or x/I)
+**   [DS, DS+nD)   the efforts of the eliminated inertias (0 inside the RHS)
+**   ZS            a zero (the variables of a node without bonds)
+** A copied variable is not stored: it reads as vsg * vs[vroot] (vsg = +-1).
+** The remaining ops are typed (constant, scale, divide, linear combination,
+** source, law, modulated TF) and grouped into blocks of one type, each run
+** by a loop without dispatch per op, in an order that respects the data
+** dependencies; the source, law and modulated-TF calls keep their relative
+** order. Every op does the floating-point operations of the op it replaces,
+** in the same order, with the sign flips folded into its coefficient (exact
+** in IEEE arithmetic): every value is bit-identical to the op list's, and so
+** to the exported C's straight-line code.
+*/
+enum { F_CONST, F_SCALE, F_DIV, F_LIN, F_SRC, F_LAW, F_TFMOD, F_NTYPES };
+
+typedef struct fop {
+    int type, dst, a;  /* dst and a are slots */
+    int n, off;        /* F_LIN: terms in fsrc/fc */
+    double c;          /* coefficient, divisor or constant */
+    double sg;         /* F_LAW, F_TFMOD: sign of the input */
+    double osg;        /* F_LAW: sign of the output */
+    int pw;            /* F_TFMOD: modulus power */
+    int node, li;      /* F_SRC, F_LAW, F_TFMOD: node; F_LAW: law index */
+} fop;
+
+typedef struct fblock {
+    int type, start, n;
+} fblock;
+
+static void run_fast(bg_prog *p, double t, const double *x, double *xdot)
+{
+    double *vs = p->vs;
+    const bg_graph *g = p->g;
+    memcpy(vs + p->XS, x, sizeof(double) * (size_t)p->nx);
+    for (int b = 0; b < p->nblk; b++) {
+        const fop *o = p->fops + p->blk[b].start, *end = o + p->blk[b].n;
+        switch (p->blk[b].type) {
+        case F_CONST:
+            for (; o < end; o++) vs[o->dst] = o->c;
+            break;
+        case F_SCALE:
+            for (; o < end; o++) vs[o->dst] = o->c * vs[o->a];
+            break;
+        case F_DIV:
+            for (; o < end; o++) vs[o->dst] = vs[o->a] / o->c;
+            break;
+        case F_LIN:
+            for (; o < end; o++) {
+                const int *src = p->fsrc + o->off;
+                const double *c = p->fc + o->off;
+                double val = 0;
+                for (int k = 0; k < o->n; k++) val += c[k] * vs[src[k]];
+                vs[o->dst] = val;
+            }
+            break;
+        case F_SRC:
+            for (; o < end; o++) {
+                const node *n = &g->nodes[o->node];
+                vs[o->dst] = n->has_sig ? n->sig.fn(n->sig.ctx, t, x) : o->c;
+            }
+            break;
+        case F_LAW:
+            for (; o < end; o++) {
+                const bg_law *L = g->nodes[o->node].law;
+                double in = o->sg * vs[o->a];
+                int zi = p->lawz[o->li];
+                p->lawval[o->li] = in;
+                vs[o->dst] = o->osg * L->cls->eval(L, t, in, x + zi, xdot + zi);
+            }
+            break;
+        case F_TFMOD:
+            for (; o < end; o++) {
+                const node *n = &g->nodes[o->node];
+                double m = n->sig.fn(n->sig.ctx, t, x);
+                vs[o->dst] = (o->pw > 0 ? m : 1.0 / m) * (o->sg * vs[o->a]);
+            }
+            break;
+        default: break;
+        }
+    }
+}
+
+/* The typed op of op q with its operands resolved to slots, or 0 when q
+** is a copy (then only vroot/vsg of its destination are set). */
+static int fast_op(bg_prog *p, const op *q, fop *o, int *nt)
+{
+    int d = q->dst, a = q->a;
+    int *vroot = p->vroot;
+    double *vsg = p->vsg;
+    memset(o, 0, sizeof *o);
+    o->dst = d;
+    o->node = q->node;
+    o->li = q->li;
+    switch (q->type) {
+    case OP_COPY:
+        vroot[d] = vroot[a];
+        vsg[d] = vsg[a];
+        return 0;
+    case OP_SCALE:
+        if (q->c == -1.0) {
+            vroot[d] = vroot[a];
+            vsg[d] = -vsg[a];
+            return 0;
+        }
+        o->type = F_SCALE;
+        o->a = vroot[a];
+        o->c = q->c * vsg[a];
+        break;
+    case OP_IFLOW:
+        vroot[d] = p->IS + a;
+        vsg[d] = q->sgn;
+        return 0;
+    case OP_DSLOT:
+        vroot[d] = p->DS + a;
+        vsg[d] = q->sgn;
+        return 0;
+    case OP_LIN:
+        o->type = q->n ? F_LIN : F_CONST;
+        o->off = *nt;
+        o->n = q->n;
+        for (int k = 0; k < q->n; k++) {
+            int s = p->lsrc[q->off + k];
+            p->fsrc[*nt] = vroot[s];
+            p->fc[*nt] = p->lc[q->off + k] * vsg[s];
+            (*nt)++;
+        }
+        break;
+    case OP_CEFF:
+        o->type = F_SCALE;
+        o->a = p->XS + a;
+        o->c = q->sgn * q->c;
+        break;
+    case OP_SRC:
+        o->type = F_SRC;
+        o->c = q->c;
+        break;
+    case OP_RLIN_E:
+    case OP_RLIN_F:
+        o->type = q->type == OP_RLIN_E ? F_SCALE : F_DIV;
+        o->a = vroot[a];
+        o->c = q->c * vsg[a];
+        break;
+    case OP_RLAW:
+    case OP_CLAW:
+        o->type = F_LAW;
+        o->a = q->type == OP_RLAW ? vroot[a] : p->XS + a;
+        o->sg = q->type == OP_RLAW ? q->sgn * vsg[a] : 1.0;
+        o->osg = q->sgn;
+        break;
+    case OP_TFMOD:
+        o->type = F_TFMOD;
+        o->a = vroot[a];
+        o->sg = vsg[a];
+        o->pw = q->pw;
+        break;
+    default:
+        o->type = F_CONST;
+        break;
+    }
+    vroot[d] = d;
+    vsg[d] = 1;
+    return 1;
+}
+
+/* The operand slots of a typed op; returns their number (terms of a F_LIN). */
+static int fast_operands(const bg_prog *p, const fop *o, const int **src, int *one)
+{
+    switch (o->type) {
+    case F_LIN: *src = p->fsrc + o->off; return o->n;
+    case F_SCALE:
+    case F_DIV:
+    case F_LAW:
+    case F_TFMOD: *one = o->a; *src = one; return 1;
+    default: return 0;
+    }
+}
+
+/* Phase 7 of bg_compile: the specialised program (see above). Blocks are
+** formed greedily: of the ops whose operands are ready, all those of the
+** type with the most ready ops form the next block. */
+static void build_fast(bg_prog *p)
+{
+    const bg_graph *g = p->g;
+    int nv = 2 * p->nb, nI = p->nI;
+    p->XS = nv;
+    p->IS = p->XS + p->nx;
+    p->DS = p->IS + nI;
+    p->ZS = p->DS + p->nD;
+    p->nvs = p->ZS + 1;
+    p->vs = sl_calloc((size_t)p->nvs, sizeof(double));
+    p->vroot = sl_malloc(sizeof(int) * (size_t)(nv + 1));
+    p->vsg = sl_calloc((size_t)nv + 1, sizeof(double));
+    for (int i = 0; i < nv; i++) p->vroot[i] = p->ZS;
+    int nmax = p->nops + nI;
+    fop *f = sl_calloc((size_t)nmax + 1, sizeof(fop));
+    p->fsrc = sl_malloc(sizeof(int) * (size_t)(p->nl + nI * nI + 1));
+    p->fc = sl_malloc(sizeof(double) * (size_t)(p->nl + nI * nI + 1));
+    int nf = 0, nt = 0;
+    for (int k = 0; k < nI; k++) { /* the inertia flows, as bg_rhs computed them */
+        fop *o = &f[nf++];
+        o->dst = p->IS + k;
+        if (p->minv) {
+            o->type = F_LIN;
+            o->off = nt;
+            o->n = nI;
+            for (int j = 0; j < nI; j++) {
+                p->fsrc[nt] = p->XS + j;
+                p->fc[nt++] = p->minv[k * nI + j];
+            }
+        } else {
+            o->type = F_SCALE;
+            o->a = p->XS + k;
+            o->c = p->invI[k];
+        }
+    }
+    for (int i = 0; i < p->nops; i++)
+        if (fast_op(p, &p->ops[i], &f[nf], &nt)) nf++;
+
+    /* dependencies: operands' producers, and a chain through the calls */
+    int *prod = sl_malloc(sizeof(int) * (size_t)p->nvs);
+    for (int s = 0; s < p->nvs; s++) prod[s] = -1;
+    for (int j = 0; j < nf; j++) prod[f[j].dst] = j;
+    int *indeg = sl_calloc((size_t)nf + 1, sizeof(int));
+    int *efrom = sl_malloc(sizeof(int) * (size_t)(nt + 2 * nf + 1));
+    int *eto = sl_malloc(sizeof(int) * (size_t)(nt + 2 * nf + 1));
+    int ne = 0, last_call = -1;
+    for (int j = 0; j < nf; j++) {
+        const int *src;
+        int one, ns = fast_operands(p, &f[j], &src, &one);
+        for (int k = 0; k < ns; k++)
+            if (prod[src[k]] >= 0) {
+                efrom[ne] = prod[src[k]];
+                eto[ne++] = j;
+                indeg[j]++;
+            }
+        if (f[j].type == F_SRC || f[j].type == F_LAW || f[j].type == F_TFMOD) {
+            if (last_call >= 0) {
+                efrom[ne] = last_call;
+                eto[ne++] = j;
+                indeg[j]++;
+            }
+            last_call = j;
+        }
+    }
+    p->fops = sl_calloc((size_t)nf + 1, sizeof(fop));
+    p->blk = sl_calloc((size_t)nf + 1, sizeof(fblock));
+    unsigned char *done = sl_calloc((size_t)nf + 1, 1);
+    int *batch = sl_malloc(sizeof(int) * (size_t)(nf + 1));
+    int nout = 0;
+    while (nout < nf) {
+        int cnt[F_NTYPES] = {0}, best = -1;
+        for (int j = 0; j < nf; j++)
+            if (!done[j] && indeg[j] == 0) cnt[f[j].type]++;
+        for (int ty = 0; ty < F_NTYPES; ty++)
+            if (cnt[ty] && (best < 0 || cnt[ty] > cnt[best])) best = ty;
+        if (best < 0) break; /* cannot happen: the op list is ordered */
+        int nb = 0;
+        for (int j = 0; j < nf; j++)
+            if (!done[j] && indeg[j] == 0 && f[j].type == best) batch[nb++] = j;
+        fblock *B = &p->blk[p->nblk++];
+        B->type = best;
+        B->start = nout;
+        B->n = nb;
+        for (int k = 0; k < nb; k++) {
+            done[batch[k]] = 1;
+            p->fops[nout++] = f[batch[k]];
+        }
+        for (int k = 0; k < nb; k++)
+            for (int m = 0; m < ne; m++)
+                if (efrom[m] == batch[k]) indeg[eto[m]]--;
+    }
+    p->nfops = nout;
+    free(batch);
+    free(done);
+    free(efrom);
+    free(eto);
+    free(indeg);
+    free(prod);
+    free(f);
+
+    int ns = p->nI + p->nC;
+    p->xd_slot = sl_calloc((size_t)ns + 1, sizeof(int));
+    p->xd_sg = sl_calloc((size_t)ns + 1, sizeof(double));
+    for (int i = 0; i < ns; i++) {
+        p->xd_slot[i] = p->vroot[p->dvar[i]];
+        p->xd_sg[i] = p->dsg[i] * p->vsg[p->dvar[i]];
+    }
+    int nn = g->nn;
+    p->nf_slot = sl_malloc(sizeof(int) * (size_t)(2 * nn + 1));
+    p->ne_slot = p->nf_slot + nn;
+    p->nf_sg = sl_calloc((size_t)(3 * nn) + 1, sizeof(double));
+    p->ne_sg = p->nf_sg + nn;
+    p->nfr_sg = p->nf_sg + 2 * nn;
+    for (int id = 0; id < nn; id++) {
+        const node *n = &g->nodes[id];
+        p->nf_slot[id] = p->ne_slot[id] = p->ZS;
+        if (!n->nb) continue; /* signs stay 0 */
+        int b = n->bonds[0], s = sgn_at(g, b, id);
+        p->nf_slot[id] = p->vroot[FV(b)];
+        p->ne_slot[id] = p->vroot[EV(b)];
+        p->nf_sg[id] = s * p->vsg[FV(b)];
+        p->ne_sg[id] = s * p->vsg[EV(b)];
+        p->nfr_sg[id] = p->vsg[FV(b)];
     }
 }
 
@@ -1201,21 +1492,11 @@ void bg_rhs(bg_prog *p, double t, const double *x, double *xdot)
         if (xdot != p->cache_xd) memcpy(xdot, p->cache_xd, nb);
         return;
     }
-    int nI = p->nI;
-    if (p->minv) {
-        for (int k = 0; k < nI; k++) {
-            const double *row = p->minv + k * nI;
-            double acc = 0;
-            for (int j = 0; j < nI; j++) acc += row[j] * x[j];
-            p->ifl[k] = acc;
-        }
-        for (int d = 0; d < p->nD; d++) p->dval[d] = 0;
-    } else {
-        for (int k = 0; k < nI; k++) p->ifl[k] = x[k] * p->invI[k];
-    }
-    run_ops(p, t, x, xdot, NULL, NULL, NULL);
+    for (int d = 0; d < p->nD; d++) p->vs[p->DS + d] = 0;
+    run_fast(p, t, x, xdot);
     int ns = p->nI + p->nC;
-    for (int i = 0; i < ns; i++) xdot[i] = p->dsg[i] * p->v[p->dvar[i]];
+    const double *vs = p->vs;
+    for (int i = 0; i < ns; i++) xdot[i] = p->xd_sg[i] * vs[p->xd_slot[i]];
     /* law states: laws without states leave their slots untouched */
     p->cache_ok = p->nD == 0;
     p->cache_t = t;
@@ -1236,9 +1517,9 @@ void bg_eval_all(bg_prog *p, double t, const double *x)
         for (int d = 0; d < p->nD; d++) {
             double acc = 0;
             for (int j = 0; j < nI; j++) acc += p->G[d * nI + j] * p->fdot[j];
-            p->dval[d] = p->g->nodes[p->dnode[d]].value * acc;
+            p->vs[p->DS + d] = p->g->nodes[p->dnode[d]].value * acc;
         }
-        run_ops(p, t, x, p->xd, NULL, NULL, NULL);
+        run_fast(p, t, x, p->xd);
     }
 }
 
@@ -1283,31 +1564,17 @@ void bg_initial_state(const bg_prog *p, double *x0)
 }
 
 const double *bg_last_xdot(const bg_prog *p) { return p->xd; }
-double bg_effort(const bg_prog *p, int b) { return p->v[EV(b)]; }
-double bg_flow(const bg_prog *p, int b) { return p->v[FV(b)]; }
+double bg_effort(const bg_prog *p, int b) { return p->vsg[EV(b)] * p->vs[p->vroot[EV(b)]]; }
+double bg_flow(const bg_prog *p, int b) { return p->vsg[FV(b)] * p->vs[p->vroot[FV(b)]]; }
 
-double bg_node_flow(const bg_prog *p, int id)
-{
-    const node *n = &p->g->nodes[id];
-    if (!n->nb) return 0;
-    int b = n->bonds[0];
-    return sgn_at(p->g, b, id) * p->v[FV(b)];
-}
+double bg_node_flow(const bg_prog *p, int id) { return p->nf_sg[id] * p->vs[p->nf_slot[id]]; }
 
-double bg_node_effort(const bg_prog *p, int id)
-{
-    const node *n = &p->g->nodes[id];
-    if (!n->nb) return 0;
-    int b = n->bonds[0];
-    return sgn_at(p->g, b, id) * p->v[EV(b)];
-}
+double bg_node_effort(const bg_prog *p, int id) { return p->ne_sg[id] * p->vs[p->ne_slot[id]]; }
 
+/* (sgn * e) * f, as the bond variables give it */
 double bg_node_power(const bg_prog *p, int id)
 {
-    const node *n = &p->g->nodes[id];
-    if (!n->nb) return 0;
-    int b = n->bonds[0];
-    return sgn_at(p->g, b, id) * p->v[EV(b)] * p->v[FV(b)];
+    return p->ne_sg[id] * p->vs[p->ne_slot[id]] * (p->nfr_sg[id] * p->vs[p->nf_slot[id]]);
 }
 
 double bg_stored_energy(bg_prog *p, const double *x)

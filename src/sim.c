@@ -1,9 +1,15 @@
 /*
 ** sim.c -- CVODES driver for a compiled bond graph (see sim.h).
 **
-** CVODES (rather than CVODE) because its quadrature feature integrates the
-** energy-ledger powers along the same steps without putting them under error
-** control or into the Newton iteration.
+** Quadratures (the energy-ledger powers) are integrated along the solver's
+** steps without error control and outside the Newton iteration: by the
+** trapezoidal rule between the points where each step ends (where CVODE has
+** just evaluated the right-hand side for its root functions, so the powers
+** come from that cached evaluation), restarting from the right-hand limit
+** after every event. CVODES' own quadrature feature (a BDF integration of
+** the same powers on the same steps, second order like the trapezoid) is
+** kept for quad_every_point, where the quadratures are interpolated at every
+** output point; it cost ~8 % of a baseline solve in vector operations.
 */
 #include "sim.h"
 
@@ -99,11 +105,28 @@ out:
     if (w) N_VDestroy(w);
 }
 
+/* Quadratures integrated along the steps (see the top of the file): q at
+** tp, the powers P0 at tp (right-hand limit) and P1 at the step's end. */
+typedef struct stepq {
+    int nq;
+    double tp;
+    double *q, *P0, *P1, *qi;
+} stepq;
+
+/* The quadratures at tk in [tp, t1] (P linear over the step). */
+static void stepq_at(const stepq *sq, double t1, double tk, double *qi)
+{
+    double h = tk - sq->tp, w = t1 > sq->tp ? h / (t1 - sq->tp) : 0;
+    for (int i = 0; i < sq->nq; i++)
+        qi[i] = sq->q[i] + h * (sq->P0[i] + 0.5 * w * (sq->P1[i] - sq->P0[i]));
+}
+
 /* Delivers the grid points k.. up to time t (all remaining ones, clamped to t,
 ** when flush) by interpolation; quadratures at the last point only unless
-** asked for everywhere. Returns the callback's non-zero to stop. */
-static int emit(simctx *c, void *mem, N_Vector yi, N_Vector qi, double t, int flush, long *k,
-                long nout, sim_out_fn out, void *octx)
+** asked for everywhere (from CVODES, or from sq over the current step).
+** Returns the callback's non-zero to stop. */
+static int emit(simctx *c, void *mem, N_Vector yi, N_Vector qi, const stepq *sq, double t,
+                int flush, long *k, long nout, sim_out_fn out, void *octx)
 {
     const sim_opts *o = c->o;
     int nq = o->quad ? o->nquad : 0;
@@ -113,9 +136,15 @@ static int emit(simctx *c, void *mem, N_Vector yi, N_Vector qi, double t, int fl
         if (tk > t) tk = t;
         CVodeGetDky(mem, tk, 0, yi);
         int lastpt = nq && (*k == nout || o->quad_every_point);
-        if (lastpt) CVodeGetQuadDky(mem, tk, 0, qi);
-        if (out(octx, c->p, tk, N_VGetArrayPointer(yi), lastpt ? N_VGetArrayPointer(qi) : NULL))
-            return -1;
+        const double *q = NULL;
+        if (lastpt && sq) {
+            stepq_at(sq, t, tk, sq->qi);
+            q = sq->qi;
+        } else if (lastpt) {
+            CVodeGetQuadDky(mem, tk, 0, qi);
+            q = N_VGetArrayPointer(qi);
+        }
+        if (out(octx, c->p, tk, N_VGetArrayPointer(yi), q)) return -1;
         (*k)++;
     }
     return 0;
@@ -271,10 +300,21 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
     int nx = bg_nstates(p);
     int nq = o->quad ? o->nquad : 0;
     simctx c = {p, o, nx, st, ""};
+    /* quadratures along the steps, or by CVODES for quad_every_point */
+    stepq sqs = {0}, *sq = NULL;
+    if (nq > 0 && !o->quad_every_point) {
+        sqs.nq = nq;
+        sqs.q = sl_calloc((size_t)(4 * nq), sizeof(double));
+        sqs.P0 = sqs.q + nq;
+        sqs.P1 = sqs.P0 + nq;
+        sqs.qi = sqs.P1 + nq;
+        sq = &sqs;
+    }
+    int cvq = sq ? 0 : nq; /* quadratures CVODES integrates */
     solver sv;
     int rc = -1;
     char why[300] = "";
-    if (solver_open(&sv, &c, x0, nq) != 0) {
+    if (solver_open(&sv, &c, x0, cvq) != 0) {
         if (!sv.sctx) sl_seterr(e, SL_EXIT_SOLVER, "cannot create a SUNDIALS context");
         else sl_seterr(e, SL_EXIT_SOLVER, "cannot set up the CVODE solver (out of memory or bad size)");
         goto done;
@@ -283,9 +323,14 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
     N_Vector y = sv.y, yi = sv.yi, q = sv.q, qi = sv.qi;
 
     bg_events(p, o->t0, N_VGetArrayPointer(y));
+    if (sq) {
+        o->quad(o->quad_ctx, p, o->t0, N_VGetArrayPointer(y), sq->P0);
+        sq->tp = o->t0;
+    }
     long nout = (long)floor((o->t_end - o->t0) / o->dt_out + 1e-9);
     long k = 0;
-    if (out(octx, p, o->t0, N_VGetArrayPointer(y), nq ? N_VGetArrayPointer(q) : NULL) != 0)
+    if (out(octx, p, o->t0, N_VGetArrayPointer(y),
+            sq ? sq->q : cvq ? N_VGetArrayPointer(q) : NULL) != 0)
         goto done;
     k = 1;
     int bi = 0;
@@ -318,7 +363,16 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
             goto done;
         }
         t = tret;
-        if (emit(&c, mem, yi, qi, t, 0, &k, nout, out, octx) != 0) goto done;
+        /* before emit: the powers at the step's end come from the RHS the
+        ** root functions were just evaluated with */
+        if (sq) o->quad(o->quad_ctx, p, t, N_VGetArrayPointer(y), sq->P1);
+        if (emit(&c, mem, yi, qi, sq, t, 0, &k, nout, out, octx) != 0) goto done;
+        if (sq) {
+            double h = t - sq->tp;
+            for (int i = 0; i < nq; i++) sq->q[i] += 0.5 * h * (sq->P0[i] + sq->P1[i]);
+            memcpy(sq->P0, sq->P1, sizeof(double) * (size_t)nq);
+            sq->tp = t;
+        }
         int restart = 0;
         if (flag == CV_ROOT_RETURN) {
             st->root_events++;
@@ -333,13 +387,18 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
             }
             if (t >= o->t_end) break;
         }
-        if (restart) solver_restart(&sv, t, nq, st, &steps_before);
+        if (restart) {
+            solver_restart(&sv, t, cvq, st, &steps_before);
+            /* the powers after the event (its right-hand limit) */
+            if (sq) o->quad(o->quad_ctx, p, t, N_VGetArrayPointer(y), sq->P0);
+        }
     }
     /* flush remaining output points at t_end exactly */
-    if (emit(&c, mem, yi, qi, t, 1, &k, nout, out, octx) != 0) goto done;
+    if (emit(&c, mem, yi, qi, sq, t, 1, &k, nout, out, octx) != 0) goto done;
     st->t_reached = t;
     rc = 0;
 done:
+    free(sqs.q);
     solver_close(&sv, st);
     st->wall_ms = 1e3 * (sl_wall_time() - wall0);
     return rc;
