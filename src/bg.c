@@ -1182,11 +1182,14 @@ static void probe_ops(bg_prog *p, const double *pifl, const double *pd, unsigned
 **   [DS, DS+nD)   the efforts of the eliminated inertias (0 inside the RHS)
 **   ZS            a zero (the variables of a node without bonds)
 ** A copied variable is not stored: it reads as vsg * vs[vroot] (vsg = +-1).
+** A scale used only as +-1 terms of linear combinations (a spring's or a
+** damper's effort into a junction balance, a TF's output) is computed
+** inside those terms ((+-c) * v is exactly (+-1) * (c * v)); its variables
+** read as vsg * vs[vroot] with vsg = +-c.
 ** The remaining ops are typed (constant, scale, divide, linear combination,
 ** source, law, modulated TF) and grouped into blocks of one type, each run
 ** by a loop without dispatch per op, in an order that respects the data
-** dependencies; the source, law and modulated-TF calls keep their relative
-** order. Every op does the floating-point operations of the op it replaces,
+** dependencies. Every op does the floating-point operations of the op it replaces,
 ** in the same order, with the sign flips folded into its coefficient (exact
 ** in IEEE arithmetic): every value is bit-identical to the op list's, and so
 ** to the exported C's straight-line code.
@@ -1228,8 +1231,13 @@ static void run_fast(bg_prog *p, double t, const double *x, double *xdot)
             for (; o < end; o++) {
                 const int *src = p->fsrc + o->off;
                 const double *c = p->fc + o->off;
-                double val = 0;
-                for (int k = 0; k < o->n; k++) val += c[k] * vs[src[k]];
+                double val = 0; /* the terms in order, two per turn */
+                int k = 0, n = o->n;
+                for (; k + 2 <= n; k += 2) {
+                    val += c[k] * vs[src[k]];
+                    val += c[k + 1] * vs[src[k + 1]];
+                }
+                if (k < n) val += c[k] * vs[src[k]];
                 vs[o->dst] = val;
             }
             break;
@@ -1355,9 +1363,63 @@ static int fast_operands(const bg_prog *p, const fop *o, const int **src, int *o
     }
 }
 
+/* Fuses the scales whose every use is a +-1 term of a linear combination
+** (and that no state derivative reads): the term computes (+-c) * v, which
+** is exactly (+-1) * (c * v). The scale is dropped from the program and its
+** variables read as c * vs[a] (vroot/vsg point there). Returns the number
+** of ops left in f. */
+static int fuse_scales(bg_prog *p, fop *f, int nf)
+{
+    int nvs = p->nvs, ns = p->nI + p->nC;
+    unsigned char *keep = sl_calloc((size_t)nvs, 1);
+    int *lz_a = sl_malloc(sizeof(int) * (size_t)nvs);
+    double *lz_c = sl_malloc(sizeof(double) * (size_t)nvs);
+    for (int i = 0; i < ns; i++) keep[p->vroot[p->dvar[i]]] = 1;
+    for (int j = 0; j < nf; j++) {
+        const fop *o = &f[j];
+        if (o->type == F_LIN) {
+            for (int k = 0; k < o->n; k++)
+                if (p->fc[o->off + k] != 1.0 && p->fc[o->off + k] != -1.0) keep[p->fsrc[o->off + k]] = 1;
+        } else if (o->type == F_SCALE || o->type == F_DIV || o->type == F_LAW ||
+                   o->type == F_TFMOD) {
+            keep[o->a] = 1;
+        }
+    }
+    for (int sl = 0; sl < nvs; sl++) lz_a[sl] = -1;
+    int m = 0;
+    for (int j = 0; j < nf; j++) {
+        if (f[j].type == F_SCALE && !keep[f[j].dst]) {
+            lz_a[f[j].dst] = f[j].a;
+            lz_c[f[j].dst] = f[j].c;
+        } else {
+            f[m++] = f[j];
+        }
+    }
+    for (int j = 0; j < m; j++) {
+        if (f[j].type != F_LIN) continue;
+        for (int k = 0; k < f[j].n; k++) {
+            int sl = p->fsrc[f[j].off + k];
+            if (lz_a[sl] < 0) continue;
+            p->fc[f[j].off + k] *= lz_c[sl];
+            p->fsrc[f[j].off + k] = lz_a[sl];
+        }
+    }
+    for (int i = 0; i < 2 * p->nb; i++) {
+        int r = p->vroot[i];
+        if (lz_a[r] < 0) continue;
+        p->vroot[i] = lz_a[r];
+        p->vsg[i] *= lz_c[r];
+    }
+    free(keep);
+    free(lz_a);
+    free(lz_c);
+    return m;
+}
+
 /* Phase 7 of bg_compile: the specialised program (see above). Blocks are
-** formed greedily: of the ops whose operands are ready, all those of the
-** type with the most ready ops form the next block. */
+** formed greedily: of the ops whose operands are ready, those of the type
+** with the most ready ops start the next block, which takes the ops of the
+** same type they make ready in turn. */
 static void build_fast(bg_prog *p)
 {
     const bg_graph *g = p->g;
@@ -1395,15 +1457,17 @@ static void build_fast(bg_prog *p)
     }
     for (int i = 0; i < p->nops; i++)
         if (fast_op(p, &p->ops[i], &f[nf], &nt)) nf++;
+    nf = fuse_scales(p, f, nf);
 
-    /* dependencies: operands' producers, and a chain through the calls */
+    /* dependencies: the producers of the operands (sources, laws and
+    ** modulated TFs are pure: their calls may be reordered) */
     int *prod = sl_malloc(sizeof(int) * (size_t)p->nvs);
     for (int s = 0; s < p->nvs; s++) prod[s] = -1;
     for (int j = 0; j < nf; j++) prod[f[j].dst] = j;
     int *indeg = sl_calloc((size_t)nf + 1, sizeof(int));
-    int *efrom = sl_malloc(sizeof(int) * (size_t)(nt + 2 * nf + 1));
-    int *eto = sl_malloc(sizeof(int) * (size_t)(nt + 2 * nf + 1));
-    int ne = 0, last_call = -1;
+    int *efrom = sl_malloc(sizeof(int) * (size_t)(nt + nf + 1));
+    int *eto = sl_malloc(sizeof(int) * (size_t)(nt + nf + 1));
+    int ne = 0;
     for (int j = 0; j < nf; j++) {
         const int *src;
         int one, ns = fast_operands(p, &f[j], &src, &one);
@@ -1413,14 +1477,6 @@ static void build_fast(bg_prog *p)
                 eto[ne++] = j;
                 indeg[j]++;
             }
-        if (f[j].type == F_SRC || f[j].type == F_LAW || f[j].type == F_TFMOD) {
-            if (last_call >= 0) {
-                efrom[ne] = last_call;
-                eto[ne++] = j;
-                indeg[j]++;
-            }
-            last_call = j;
-        }
     }
     p->fops = sl_calloc((size_t)nf + 1, sizeof(fop));
     p->blk = sl_calloc((size_t)nf + 1, sizeof(fblock));
@@ -1434,20 +1490,23 @@ static void build_fast(bg_prog *p)
         for (int ty = 0; ty < F_NTYPES; ty++)
             if (cnt[ty] && (best < 0 || cnt[ty] > cnt[best])) best = ty;
         if (best < 0) break; /* cannot happen: the op list is ordered */
-        int nb = 0;
-        for (int j = 0; j < nf; j++)
-            if (!done[j] && indeg[j] == 0 && f[j].type == best) batch[nb++] = j;
         fblock *B = &p->blk[p->nblk++];
         B->type = best;
         B->start = nout;
-        B->n = nb;
-        for (int k = 0; k < nb; k++) {
-            done[batch[k]] = 1;
-            p->fops[nout++] = f[batch[k]];
+        for (;;) { /* the ready ops of this type, then those they made ready */
+            int nb = 0;
+            for (int j = 0; j < nf; j++)
+                if (!done[j] && indeg[j] == 0 && f[j].type == best) batch[nb++] = j;
+            if (nb == 0) break;
+            for (int k = 0; k < nb; k++) {
+                done[batch[k]] = 1;
+                p->fops[nout++] = f[batch[k]];
+            }
+            for (int k = 0; k < nb; k++)
+                for (int m = 0; m < ne; m++)
+                    if (efrom[m] == batch[k]) indeg[eto[m]]--;
         }
-        for (int k = 0; k < nb; k++)
-            for (int m = 0; m < ne; m++)
-                if (efrom[m] == batch[k]) indeg[eto[m]]--;
+        B->n = nout - B->start;
     }
     p->nfops = nout;
     free(batch);
@@ -1713,3 +1772,4 @@ int bg_node_signal(const bg_graph *g, int id, bg_signal *out)
     *out = n->sig;
     return 1;
 }
+
