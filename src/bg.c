@@ -1204,7 +1204,13 @@ typedef struct fop {
     double osg;        /* F_LAW: sign of the output */
     int pw;            /* F_TFMOD: modulus power */
     int node, li;      /* F_SRC, F_LAW, F_TFMOD: node; F_LAW: law index */
+    /* F_LIN with n <= LIN_INLINE: the terms again, right-aligned, so that
+    ** one switch falls through them in order */
+    int ts[8];
+    double tc[8];
 } fop;
+
+#define LIN_INLINE 8
 
 typedef struct fblock {
     int type, start, n;
@@ -1229,15 +1235,24 @@ static void run_fast(bg_prog *p, double t, const double *x, double *xdot)
             break;
         case F_LIN:
             for (; o < end; o++) {
-                const int *src = p->fsrc + o->off;
-                const double *c = p->fc + o->off;
-                double val = 0; /* the terms in order, two per turn */
-                int k = 0, n = o->n;
-                for (; k + 2 <= n; k += 2) {
-                    val += c[k] * vs[src[k]];
-                    val += c[k + 1] * vs[src[k + 1]];
+                double val = 0; /* the terms in order */
+                const int *s = o->ts;
+                const double *c = o->tc;
+                switch (o->n) {
+                case 8: val += c[0] * vs[s[0]]; /* fall through */
+                case 7: val += c[1] * vs[s[1]]; /* fall through */
+                case 6: val += c[2] * vs[s[2]]; /* fall through */
+                case 5: val += c[3] * vs[s[3]]; /* fall through */
+                case 4: val += c[4] * vs[s[4]]; /* fall through */
+                case 3: val += c[5] * vs[s[5]]; /* fall through */
+                case 2: val += c[6] * vs[s[6]]; /* fall through */
+                case 1: val += c[7] * vs[s[7]]; break;
+                default:
+                    s = p->fsrc + o->off;
+                    c = p->fc + o->off;
+                    for (int k = 0; k < o->n; k++) val += c[k] * vs[s[k]];
+                    break;
                 }
-                if (k < n) val += c[k] * vs[src[k]];
                 vs[o->dst] = val;
             }
             break;
@@ -1509,6 +1524,14 @@ static void build_fast(bg_prog *p)
         B->n = nout - B->start;
     }
     p->nfops = nout;
+    for (int j = 0; j < nout; j++) {
+        fop *o = &p->fops[j];
+        if (o->type != F_LIN || o->n > LIN_INLINE) continue;
+        for (int k = 0; k < o->n; k++) {
+            o->ts[LIN_INLINE - o->n + k] = p->fsrc[o->off + k];
+            o->tc[LIN_INLINE - o->n + k] = p->fc[o->off + k];
+        }
+    }
     free(batch);
     free(done);
     free(efrom);
@@ -1543,29 +1566,48 @@ static void build_fast(bg_prog *p)
     }
 }
 
-void bg_rhs(bg_prog *p, double t, const double *x, double *xdot)
+/* The program and the state derivatives at (t, x), efforts of eliminated
+** inertias 0. */
+static void eval_xdot(bg_prog *p, double t, const double *x, double *xdot)
 {
-    int nx = p->nx;
-    size_t nb = sizeof(double) * (size_t)nx;
-    if (p->cache_ok && t == p->cache_t && memcmp(x, p->cache_x, nb) == 0) {
-        if (xdot != p->cache_xd) memcpy(xdot, p->cache_xd, nb);
-        return;
-    }
     for (int d = 0; d < p->nD; d++) p->vs[p->DS + d] = 0;
     run_fast(p, t, x, xdot);
     int ns = p->nI + p->nC;
     const double *vs = p->vs;
     for (int i = 0; i < ns; i++) xdot[i] = p->xd_sg[i] * vs[p->xd_slot[i]];
     /* law states: laws without states leave their slots untouched */
+}
+
+static int cache_hit(const bg_prog *p, double t, const double *x)
+{
+    return p->cache_ok && t == p->cache_t &&
+           memcmp(x, p->cache_x, sizeof(double) * (size_t)p->nx) == 0;
+}
+
+void bg_rhs(bg_prog *p, double t, const double *x, double *xdot)
+{
+    size_t nb = sizeof(double) * (size_t)p->nx;
+    if (cache_hit(p, t, x)) {
+        if (xdot != p->cache_xd) memcpy(xdot, p->cache_xd, nb);
+        return;
+    }
+    eval_xdot(p, t, x, xdot);
     p->cache_ok = p->nD == 0;
     p->cache_t = t;
     memcpy(p->cache_x, x, nb);
     memcpy(p->cache_xd, xdot, nb);
 }
 
+/* An output point is a new (t, x) (interpolated): it is evaluated without
+** entering the cache, which it only invalidates. */
 void bg_eval_all(bg_prog *p, double t, const double *x)
 {
-    bg_rhs(p, t, x, p->xd);
+    if (cache_hit(p, t, x)) {
+        memcpy(p->xd, p->cache_xd, sizeof(double) * (size_t)p->nx);
+    } else {
+        eval_xdot(p, t, x, p->xd);
+        p->cache_ok = 0;
+    }
     if (p->nD > 0) {
         int nI = p->nI;
         for (int k = 0; k < nI; k++) {
