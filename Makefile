@@ -31,8 +31,11 @@ LAZY_CORE_PKGS = matio
 CORE_PKG_CFLAGS := $(shell pkg-config --cflags $(CORE_PKGS) $(LAZY_CORE_PKGS) 2>/dev/null)
 PKG_CFLAGS := $(shell pkg-config --cflags $(CORE_PKGS) $(LAZY_CORE_PKGS) $(RENDER_PKGS) 2>/dev/null)
 PKG_LIBS   := $(shell pkg-config --libs $(RENDER_PKGS) $(CORE_PKGS) $(LAZY_CORE_PKGS) 2>/dev/null)
-# OSMesa is not linked: render/glr.c loads it with the first GL context
-RENDER_LIBS := $(shell pkg-config --libs $(filter-out osmesa,$(RENDER_PKGS)) 2>/dev/null)
+# OSMesa is not linked: render/glr.c loads it with the first GL context; nor
+# is libav (AV_PKGS, ~130 libraries behind it): render/av_lazy.c loads it with
+# the first call, so `plot` and `compare` never map it
+AV_PKGS = libavcodec libavformat libavutil libswscale libavfilter
+RENDER_LIBS := $(shell pkg-config --libs $(filter-out osmesa $(AV_PKGS),$(RENDER_PKGS)) 2>/dev/null)
 SUNDIALS_LIBS = -lsundials_cvodes -lsundials_nvecserial -lsundials_sunmatrixdense \
                 -lsundials_sunlinsoldense
 BASE_CFLAGS   = -std=c11 -D_GNU_SOURCE $(CFLAGS) $(SANITIZE) $(WARN) -MMD -MP
