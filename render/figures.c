@@ -20,6 +20,7 @@
 #include "trans.h"
 
 #include <errno.h>
+#include <malloc.h>
 #include <math.h>
 #include <pthread.h>
 #include <sched.h>
@@ -422,10 +423,22 @@ static int child_collect(int fd, pid_t pid, int nf, fres *res, int *ntab, double
     return rc;
 }
 
+/* The figures allocate and free the same large blocks over and over (a
+** 1600x1000 surface is 6.4 MB, a trajectory's text 3 MB): glibc's default
+** gives each of them fresh mmap'ed pages, and the page faults were ~15 % of
+** `shiftlab plot`'s CPU (11 600 faults for the paper campaign, 7 000 with
+** this). Blocks up to 32 MB come from the heap and stay there for reuse. */
+static void tune_malloc(void)
+{
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 128 << 20);
+}
+
 int fig_render_all(const char *run_dir, const scenario *s, const fig_opts *o, fig_result *r,
                    sl_err *e)
 {
     double t0 = sl_wall_time();
+    tune_malloc();
     if (r) memset(r, 0, sizeof *r);
     if (!run_dir || !s) return sl_seterr(e, SL_EXIT_INPUT, "figures: no run directory or scenario");
     sl_out_root(run_dir); /* figures/ below it: no symlinks followed */
