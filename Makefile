@@ -35,7 +35,10 @@ PKG_LIBS   := $(shell pkg-config --libs $(RENDER_PKGS) $(CORE_PKGS) $(LAZY_CORE_
 # is libav (AV_PKGS, ~130 libraries behind it): render/av_lazy.c loads it with
 # the first call, so `plot` and `compare` never map it
 AV_PKGS = libavcodec libavformat libavutil libswscale libavfilter
-RENDER_LIBS := $(shell pkg-config --libs $(filter-out osmesa $(AV_PKGS),$(RENDER_PKGS)) 2>/dev/null)
+# nor librsvg (render/rsvg_lazy.c, loaded by the first SVG drawn into a PDF/PNG
+# report); its GLib and GIO stay linked (pango needs GLib)
+RENDER_LIBS := $(shell pkg-config --libs $(filter-out osmesa librsvg-2.0 $(AV_PKGS),$(RENDER_PKGS)) 2>/dev/null) \
+               $(shell pkg-config --libs gio-2.0 2>/dev/null)
 SUNDIALS_LIBS = -lsundials_cvodes -lsundials_nvecserial -lsundials_sunmatrixdense \
                 -lsundials_sunlinsoldense
 BASE_CFLAGS   = -std=c11 -D_GNU_SOURCE $(CFLAGS) $(SANITIZE) $(WARN) -MMD -MP
