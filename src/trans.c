@@ -35,6 +35,17 @@ const char *tr_member_name(int type, int i)
 const char *tr_type_name(int type) { return type >= 0 && type < 3 ? TYPES[type] : "?"; }
 const char *tr_elem_type_name(int type) { return type >= 0 && type < 3 ? ETYPES[type] : "?"; }
 
+const char *tr_order_name(int order)
+{
+    return order == TR_INERTIA_FIRST ? "inertia_first" : "torque_first";
+}
+
+void tr_shift_class(const tr_shift *S, char *buf, size_t n)
+{
+    snprintf(buf, n, "power-%s %s", S->power_on ? "on" : "off",
+             S->upshift ? "upshift" : "downshift");
+}
+
 int tr_present(const scenario *s)
 {
     for (int i = 0; i < s->nkv; i++)
@@ -102,6 +113,7 @@ static const tkey KEYS[] = {
     {"element.NAME", "tau_s", "0", "s", "first-order pressure (torque) lag; 0 = none", 0},
     {"element.NAME", "ko", "1e6", "N*m/rad", "one-way clutch stiffness", 0},
     {"element.NAME", "co", "40", "N*m*s/rad", "one-way clutch damping", 0},
+    {"element.NAME", "friction_factor", "1", "", "actual / design friction coefficient: scales every torque the element transmits for a commanded capacity (the scheduler plans with 1; for robustness studies)", 0},
     {"element.NAME", "capacity_schedule", "", "N*m", "TIME:CAPACITY, ... an explicit capacity table; the element then takes no part in the shift scheduler", 0},
     {"gears", "GEAR", "", "", "R, 1, 2, ... = the engaged elements of that gear, e.g. `1 = A, B, C`", 0},
     {"drive", "launch_gear", "1", "", "gear at t = 0", 0},
@@ -110,7 +122,7 @@ static const tkey KEYS[] = {
     {"drive", "input_shaft_stiffness_Nm_rad", "3e4", "N*m/rad", "input = speed: the input shaft between the source and the input shaft's members", 0},
     {"drive", "input_shaft_damping_Nms_rad", "1", "N*m*s/rad", "input = speed: its damping", 0},
     {"drive", "output_drag_Nms_rad", "0", "N*m*s/rad", "drag on the load inertia (no vehicle)", 0},
-    {"drive", "shifts", "", "", "FROM>TO@START:DURATION, ... e.g. `1>2@3:0.6, 2>3@6:0.6` (s)", 0},
+    {"drive", "shifts", "", "", "FROM>TO@START:DURATION[:ORDER], ... e.g. `1>2@3:0.6, 6>4@10:0.6` (s); ORDER torque_first | inertia_first, default from the shift's class (power-on downshifts and power-off upshifts: inertia_first)", 0},
     {"drive", "input_torque_Nm", "200", "N*m", "engine/motor torque after the launch ramp", 0},
     {"drive", "launch_s", "0.5", "s", "input torque ramp 0 -> input_torque_Nm", 0},
     {"drive", "torque_profile", "", "N*m", "TIME:TORQUE, ... piecewise-linear engine torque replacing input_torque_Nm and launch_s (power-off: negative)", 0},
@@ -118,6 +130,7 @@ static const tkey KEYS[] = {
     {"drive", "engine_drag_Nms_rad", "0.02", "N*m*s/rad", "viscous drag on the input", 0},
     {"drive", "torque_reduction", "0", "", "fraction of input torque removed during each inertia phase (0..0.9)", 0},
     {"drive", "torque_phase_fraction", "0.2", "", "torque phase length as a fraction of each shift (after the fill)", 0},
+    {"drive", "torque_blip_Nm", "0", "N*m", "engine torque added during the inertia phase of power-off downshifts (rev matching)", 0},
     {"drive", "output_inertia", "1.0", "kg*m^2", "load inertia at the output (no vehicle)", 0},
     {"drive", "load_torque_Nm", "50", "N*m", "load at the output (no vehicle): T0 + c1*w + c2*w|w|", 0},
     {"drive", "load_c1", "0", "N*m*s/rad", "linear load coefficient (no vehicle)", 0},
@@ -153,6 +166,14 @@ void tr_doc(sl_buf *out)
         sl_buf_printf(out, "%-13s %-26s %-12s %-14s %s\n", k->sect, k->key, k->dflt,
                       k->unit[0] ? k->unit : "-", k->doc);
     }
+    sl_buf_puts(out, "shift.N       start_s, duration_s          -            s              "
+                     "[case.*] and [vary] only: start or duration of shift N (1-based) of "
+                     "drive.shifts\n"
+                     "\n[case.*] sections and [vary] may set the numeric keys above of an existing "
+                     "gearset, shaft, element, [drive] and [vehicle] as SECTION.KEY (e.g. "
+                     "element.C.friction_factor, vehicle.mass_kg), and shift.N.*; type, members, "
+                     "between, capacity_schedule, [gears], [transmission], drive.shifts, "
+                     "launch_gear, input and torque_profile are the structure and cannot vary.\n");
 }
 
 /* ---- parser helpers ------------------------------------------------------ */
@@ -702,6 +723,7 @@ static int parse_elements(pctx *P)
         if (num(P, secs[i], "tau_s", 0, 0, 10, &E->tau_s) != 0) return -1;
         if (num(P, secs[i], "ko", 1e6, 1, 1e10, &E->ko) != 0) return -1;
         if (num(P, secs[i], "co", 40, 0, 1e6, &E->co) != 0) return -1;
+        if (num(P, secs[i], "friction_factor", 1, 0.2, 5, &E->mu_factor) != 0) return -1;
         const sc_kv *ck = get(P, secs[i], "capacity_schedule");
         if (ck) {
             if (E->type == TR_OWC) return fail_kv(P, ck, "a one-way clutch has no capacity");
@@ -1037,6 +1059,20 @@ static int parse_shift_item(pctx *P, const sc_kv *kv, char *it, tr_shift *S)
     S->start = strtod(trim(at + 1), &end);
     if (end == trim(at + 1) || *trim(end) || !isfinite(S->start) || S->start <= 0)
         return fail_kv(P, kv, "shift %s>%s: start must be a time > 0 s", from, to);
+    char *co2 = strchr(co + 1, ':');
+    if (co2) {
+        *co2 = 0;
+        const char *o = trim(co2 + 1);
+        if (strcmp(o, "torque_first") == 0) S->order = TR_TORQUE_FIRST;
+        else if (strcmp(o, "inertia_first") == 0) S->order = TR_INERTIA_FIRST;
+        else {
+            static const char *const orders[] = {"torque_first", "inertia_first"};
+            suggest(o, orders, 2, h, sizeof h);
+            return fail_kv(P, kv, "shift %s>%s: unknown phase order '%s' (torque_first or "
+                           "inertia_first)%s", from, to, o, h);
+        }
+        S->order_given = 1;
+    }
     S->duration = strtod(trim(co + 1), &end);
     if (end == trim(co + 1) || *trim(end) || !(S->duration >= 0.05 && S->duration <= 100))
         return fail_kv(P, kv, "shift %s>%s: duration must be in [0.05, 100] s", from, to);
@@ -1094,6 +1130,7 @@ static int parse_drive(pctx *P)
     if (num(P, "drive", "engine_drag_Nms_rad", 0.02, 0, 100, &D->c_engine) != 0) return -1;
     if (num(P, "drive", "torque_reduction", 0, 0, 0.9, &D->torque_reduction) != 0) return -1;
     if (num(P, "drive", "torque_phase_fraction", 0.2, 0.02, 0.6, &D->torque_fraction) != 0) return -1;
+    if (num(P, "drive", "torque_blip_Nm", 0, 0, 1e5, &D->torque_blip) != 0) return -1;
     if (num(P, "drive", "output_inertia", 1.0, 1e-4, 1e5, &D->J_output) != 0) return -1;
     if (num(P, "drive", "load_torque_Nm", 50, 0, 1e6, &D->load_torque) != 0) return -1;
     if (num(P, "drive", "load_c1", 0, 0, 1e6, &D->load_c1) != 0) return -1;
@@ -1147,6 +1184,23 @@ static int parse_drive(pctx *P)
                 return fail_kv(P, sk, "shift %s>%s starts at %g s, during the launch ramp (%g s)",
                                t->gear[S->from].name, t->gear[S->to].name, S->start, D->launch_s);
             if (shift_elements(P, sk, S) != 0) return -1;
+            /* the class: up or down by |ratio|, power on or off by the engine
+            ** torque at the start; the order follows from it unless given */
+            S->upshift = fabs(t->gear[S->to].ratio) < fabs(t->gear[S->from].ratio);
+            double T0 = D->has_profile ? sig_value(&D->profile, S->start) : D->torque;
+            S->power_on = D->speed_input || T0 >= 0;
+            if (!S->order_given)
+                S->order = S->upshift == S->power_on ? TR_TORQUE_FIRST : TR_INERTIA_FIRST;
+            if (S->order == TR_INERTIA_FIRST &&
+                (t->elem[S->off].type == TR_OWC || t->elem[S->off].has_schedule ||
+                 t->elem[S->on].type == TR_OWC || t->elem[S->on].has_schedule)) {
+                if (S->order_given)
+                    return fail_kv(P, sk, "shift %s>%s: inertia_first needs a scheduled "
+                                   "friction element on both sides (a one-way clutch or a "
+                                   "capacity_schedule cannot control the speed change)",
+                                   t->gear[S->from].name, t->gear[S->to].name);
+                S->order = TR_TORQUE_FIRST;
+            }
             cur = S->to;
             t->nshifts++;
         }
@@ -1283,4 +1337,104 @@ void tr_free(tr_desc **t)
     if (!t || !*t) return;
     free(*t);
     *t = NULL;
+}
+
+/* ---- keys a case or a study may vary -------------------------------------- */
+
+static int is_structural(const char *g, const char *key)
+{
+    static const char *const S[][2] = {
+        {"gearset.NAME", "type"}, {"shaft.NAME", "members"}, {"element.NAME", "type"},
+        {"element.NAME", "between"}, {"element.NAME", "capacity_schedule"},
+        {"drive", "shifts"}, {"drive", "launch_gear"}, {"drive", "input"},
+        {"drive", "torque_profile"}};
+    for (size_t i = 0; i < sizeof S / sizeof S[0]; i++)
+        if (strcmp(S[i][0], g) == 0 && strcmp(S[i][1], key) == 0) return 1;
+    return 0;
+}
+
+int tr_key_check(const tr_desc *t, const char *sectkey, char *h, size_t n)
+{
+    if (n) h[0] = 0;
+    const char *dot = strrchr(sectkey, '.');
+    if (!dot || dot == sectkey) return 0;
+    char sec[128];
+    snprintf(sec, sizeof sec, "%.*s", (int)(dot - sectkey), sectkey);
+    const char *key = dot + 1;
+    if (strncmp(sec, "shift.", 6) == 0) {
+        char *end;
+        long k = strtol(sec + 6, &end, 10);
+        if (end == sec + 6 || *end) return 0;
+        if (k < 1 || k > t->nshifts) {
+            if (t->nshifts == 0) snprintf(h, n, ": the drive has no shifts");
+            else if (t->nshifts == 1) snprintf(h, n, ": the drive has one shift (shift.1)");
+            else snprintf(h, n, ": the drive has shifts 1..%d", t->nshifts);
+            return -1;
+        }
+        static const char *const SK[] = {"start_s", "duration_s"};
+        if (strcmp(key, SK[0]) == 0 || strcmp(key, SK[1]) == 0) return 1;
+        int d0 = sl_edit_distance(key, SK[0]), d1 = sl_edit_distance(key, SK[1]);
+        if (d0 <= 3 || d1 <= 3) snprintf(h, n, " (did you mean %s.%s?)", sec, SK[d1 < d0]);
+        return 0;
+    }
+    if (strcmp(sec, "gears") == 0 || strcmp(sec, "transmission") == 0) {
+        snprintf(h, n, ": [%s] is the transmission's structure and cannot vary by case", sec);
+        return -1;
+    }
+    const char *g = generic(sec);
+    int kindbit = 0;
+    if (g != sec) {
+        /* the named gearset, element or shaft must exist */
+        const char *nm = sec + strlen(g) - 4, *names[TR_MAX_SHAFTS];
+        int nn = 0, found = 0;
+        if (strncmp(g, "gearset.", 8) == 0) {
+            for (int i = 0; i < t->nsets; i++) {
+                names[nn++] = t->set[i].name;
+                if (strcmp(t->set[i].name, nm) == 0) found = 1, kindbit = 1 << t->set[i].type;
+            }
+        } else if (strncmp(g, "element.", 8) == 0) {
+            for (int i = 0; i < t->nelems; i++) {
+                names[nn++] = t->elem[i].name;
+                if (strcmp(t->elem[i].name, nm) == 0) found = 1;
+            }
+        } else {
+            for (int i = 0; i < t->nshafts; i++) {
+                names[nn++] = t->shaft[i].name;
+                if (strcmp(t->shaft[i].name, nm) == 0) found = 1;
+            }
+        }
+        if (!found) {
+            char hh[96];
+            suggest(nm, names, nn, hh, sizeof hh);
+            snprintf(h, n, ": the transmission has no %.*s '%s'%s", (int)(strlen(g) - 5), g, nm,
+                     hh);
+            return -1;
+        }
+    } else if (strcmp(sec, "drive") != 0 && strcmp(sec, "vehicle") != 0) {
+        return 0;
+    } else if (strcmp(sec, "vehicle") == 0 && !t->veh.present) {
+        snprintf(h, n, ": the transmission has no [vehicle] (adding one changes its outputs)");
+        return -1;
+    }
+    const char *names[NKEYS];
+    int nn = 0;
+    for (int i = 0; i < NKEYS; i++)
+        if (strcmp(KEYS[i].sect, g) == 0 && (!kindbit || (KEYS[i].kinds & kindbit))) {
+            names[nn++] = KEYS[i].key;
+            if (strcmp(KEYS[i].key, key) == 0) {
+                if (is_structural(g, key)) {
+                    snprintf(h, n, ": %s.%s is the transmission's structure and cannot vary by "
+                             "case%s", sec, key, strcmp(key, "shifts") == 0
+                             ? " (vary shift.N.start_s or shift.N.duration_s)" : "");
+                    return -1;
+                }
+                return 1;
+            }
+        }
+    char hh[96];
+    suggest(key, names, nn, hh, sizeof hh);
+    /* " (did you mean X?)" -> " (did you mean sec.X?)" */
+    size_t L = strlen(hh);
+    if (L > 17) snprintf(h, n, " (did you mean %s.%.*s?)", sec, (int)(L - 17), hh + 15);
+    return 0;
 }

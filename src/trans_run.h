@@ -22,6 +22,7 @@
 /* One shift's measured metrics. */
 typedef struct trun_shift {
     int from, to;
+    int order;                /* TR_TORQUE_FIRST or TR_INERTIA_FIRST (the schedule's) */
     double start, lockup, duration, designed, torque_phase, inertia_phase;
     double overshoot_pct, torque_hole_pct, peak_jerk;
     double friction_J[TR_MAX_ELEMS];
@@ -48,6 +49,12 @@ typedef struct trun_result {
 ** trun_columns). Returns 0 or -1 with e. */
 int trun_case(const scenario *s, const sc_case *c, const char *case_dir, trun_result *r,
               void (*row_cb)(void *ctx, const double *row, int ncols), void *ctx, sl_err *e);
+
+/* The same with the description t (the case's transmission: tr_for_case,
+** or a study sample's tr_parse_over), which must outlive the call. */
+int trun_case_desc(const scenario *s, const tr_desc *t, const sc_case *c, const char *case_dir,
+                   trun_result *r, void (*row_cb)(void *ctx, const double *row, int ncols),
+                   void *ctx, sl_err *e);
 
 /* The trajectory column names of a transmission (heap array of heap
 ** strings; free with trun_columns_free, which accepts an empty list). */
