@@ -78,7 +78,7 @@ static void ring_push(acc *a, double t, const double *row)
 {
     /* drop rows that cannot be in [t_end - 0.5, t_end] since t_end >= t */
     while (a->rn > 0 && a->ring[a->r0].t < t - 0.5 - 1e-12) {
-        a->r0 = (a->r0 + 1) % a->rcap;
+        if (++a->r0 == a->rcap) a->r0 = 0; /* no division per row */
         a->rn--;
     }
     if (a->rn == a->rcap) {
@@ -90,7 +90,8 @@ static void ring_push(acc *a, double t, const double *row)
         a->r0 = 0;
         a->rcap = nc;
     }
-    win_row *w = &a->ring[(a->r0 + a->rn) % a->rcap];
+    long at = a->r0 + a->rn;
+    win_row *w = &a->ring[at < a->rcap ? at : at - a->rcap];
     w->t = t;
     for (int k = 0; k < 6; k++) w->v[k] = row[MEMBER_COL[k]];
     a->rn++;
