@@ -1513,6 +1513,14 @@ static void build_fast(bg_prog *p)
             for (int j = 0; j < nf; j++)
                 if (!done[j] && indeg[j] == 0 && f[j].type == best) batch[nb++] = j;
             if (nb == 0) break;
+            /* a batch's ops are independent: linear combinations in order of
+            ** their term count, so the jump into their terms repeats */
+            for (int k = 1; k < nb; k++)
+                for (int m = k; m > 0 && f[batch[m - 1]].n > f[batch[m]].n; m--) {
+                    int tmp = batch[m];
+                    batch[m] = batch[m - 1];
+                    batch[m - 1] = tmp;
+                }
             for (int k = 0; k < nb; k++) {
                 done[batch[k]] = 1;
                 p->fops[nout++] = f[batch[k]];
