@@ -20,10 +20,10 @@ typedef struct sim_opts {
     int max_order;         /* BDF order limit (0 = 2) */
     const double *breaks;  /* schedule discontinuities (sorted), may be NULL */
     int nbreaks;
-    int nquad;             /* quadratures (integrated exactly along the steps) */
+    int nquad;             /* quadratures: trapezoidal rule between the step ends (sim.c) */
     void (*quad)(void *ctx, bg_prog *p, double t, const double *x, double *qdot);
     void *quad_ctx;
-    int quad_every_point;  /* interpolate quadratures at every output point */
+    int quad_every_point;  /* interpolate them at every output point (CVODES integrates them) */
 } sim_opts;
 
 typedef struct sim_stats {
