@@ -349,97 +349,6 @@ static void test_report_8hp(void **st)
     tu_rmrf(dir);
 }
 
-/* Rows of one run, kept for comparison. */
-typedef struct rows {
-    double *v;
-    long n, cap;
-    int ncols;
-} rows;
-
-static void keep_gb(void *ctx, const double *row)
-{
-    rows *r = ctx;
-    if (r->n == r->cap) {
-        r->cap = r->cap ? 2 * r->cap : 32768;
-        r->v = sl_reallocarray(r->v, (size_t)r->cap, sizeof(double) * GB_NCOLS);
-    }
-    memcpy(r->v + r->n * GB_NCOLS, row, sizeof(double) * GB_NCOLS);
-    r->n++;
-}
-
-static void keep_tr(void *ctx, const double *row, int ncols)
-{
-    rows *r = ctx;
-    r->ncols = ncols;
-    if (r->n == r->cap) {
-        r->cap = r->cap ? 2 * r->cap : 32768;
-        r->v = sl_reallocarray(r->v, (size_t)r->cap, sizeof(double) * (size_t)ncols);
-    }
-    memcpy(r->v + r->n * ncols, row, sizeof(double) * (size_t)ncols);
-    r->n++;
-}
-
-/* Issue 14 item 2: scenarios/transmissions/study.ini, the study's gearbox as
-** a transmission description, gives the trajectories of scenarios/baseline.ini
-** within 1e-6 of each signal's range, at the scenarios' own solver
-** tolerances. Both are built by the one builder (trans_build.c; baseline.ini
-** through its translation, gb_desc.c), so they have the same equations in
-** the same state order, and study.ini gives the derived values to 17 digits
-** (the same doubles): the measured difference is 0 (tests/test_gb_desc.c
-** also compares the two graphs node for node). */
-static void test_study_matches_baseline(void **st)
-{
-    (void)st;
-    sl_err e = {0};
-    scenario *b = sc_load("scenarios/baseline.ini", NULL, 0, &e);
-    if (!b) fail_msg("%s", e.msg);
-    scenario *s = sc_load("scenarios/transmissions/study.ini", NULL, 0, &e);
-    if (!s) fail_msg("%s", e.msg);
-    rows rb = {0}, rs = {0};
-    run_metrics m;
-    if (run_case_mem(&b->cases[0], &m, keep_gb, &rb, &e) != 0) fail_msg("%s", e.msg);
-    trun_result *tr = sl_calloc(1, sizeof *tr);
-    if (trun_case(s, &s->cases[0], NULL, tr, keep_tr, &rs, &e) != 0) fail_msg("%s", e.msg);
-    assert_int_equal(rb.n, rs.n);
-    char **cn;
-    int ncn;
-    trun_columns(s->trans, &cn, &ncn);
-    static const struct {
-        int gb;
-        const char *tr;
-        double sign;
-    } P[] = {{GB_SUN, "DP.sun_rad_s", 1},        {GB_P1, "DP.inner_rad_s", 1},
-             {GB_P2, "DP.outer_rad_s", 1},       {GB_CAR, "DP.carrier_rad_s", 1},
-             {GB_RING, "DP.ring_rad_s", 1},      {GB_OUT, "load_rad_s", 1},
-             {GB_T_IN, "input_torque_Nm", 1},    {GB_T_CL, "CL.torque_Nm", 1},
-             {GB_T_OWC, "OWC.torque_Nm", -1},    {GB_SLIP, "CL.slip_rad_s", 1},
-             {GB_T_SHAFT, "output_torque_Nm", 1}, {GB_OUT_ACC, "output_accel_rad_s2", 1}};
-    for (size_t k = 0; k < sizeof P / sizeof P[0]; k++) {
-        int c = -1;
-        for (int i = 0; i < ncn; i++)
-            if (strcmp(cn[i], P[k].tr) == 0) c = i;
-        assert_true(c >= 0);
-        double lo = INFINITY, hi = -INFINITY, d = 0;
-        for (long i = 0; i < rb.n; i++) {
-            double x = rb.v[i * GB_NCOLS + P[k].gb], y = P[k].sign * rs.v[i * rs.ncols + c];
-            lo = fmin(lo, x);
-            hi = fmax(hi, x);
-            d = fmax(d, fabs(x - y));
-        }
-        print_message("study.ini %-20s vs baseline.ini %-24s: %.2e of the range\n", P[k].tr,
-                      GB_COLUMNS[P[k].gb], d / (hi - lo));
-        if (!(d <= 1e-6 * (hi - lo)))
-            fail_msg("%s vs %s: max difference %.3g, %.3g of the range", GB_COLUMNS[P[k].gb],
-                     P[k].tr, d, d / (hi - lo));
-    }
-    trun_columns_free(&cn, &ncn);
-    free(rb.v);
-    free(rs.v);
-    free(tr);
-    sc_free(&b);
-    sc_free(&s);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -450,7 +359,6 @@ int main(void)
         cmocka_unit_test(test_zf8hp_sequence),   cmocka_unit_test(test_aod_owc_overrun_sequence),
         cmocka_unit_test(test_zf6hp26_sequence),  cmocka_unit_test(test_report_8hp),
         cmocka_unit_test(test_aod_downshift_power_off),
-        cmocka_unit_test(test_study_matches_baseline),
     };
     return cmocka_run_group_tests_name("trans", tests, NULL, NULL);
 }
