@@ -6,6 +6,7 @@
 #include "gz.h"
 #include "matfile.h"
 
+#include "gb_desc.h"
 #include "netrun.h"
 #include "trans_run.h"
 
@@ -79,7 +80,7 @@ static void ring_push(acc *a, double t, const double *row)
 {
     /* drop rows that cannot be in [t_end - 0.5, t_end] since t_end >= t */
     while (a->rn > 0 && a->ring[a->r0].t < t - 0.5 - 1e-12) {
-        a->r0 = (a->r0 + 1) % a->rcap;
+        if (++a->r0 == a->rcap) a->r0 = 0; /* no division per row */
         a->rn--;
     }
     if (a->rn == a->rcap) {
@@ -91,7 +92,8 @@ static void ring_push(acc *a, double t, const double *row)
         a->r0 = 0;
         a->rcap = nc;
     }
-    win_row *w = &a->ring[(a->r0 + a->rn) % a->rcap];
+    long at = a->r0 + a->rn;
+    win_row *w = &a->ring[at < a->rcap ? at : at - a->rcap];
     w->t = t;
     for (int k = 0; k < 6; k++) w->v[k] = row[MEMBER_COL[k]];
     a->rn++;
@@ -202,7 +204,7 @@ static int on_output(void *ctx, bg_prog *p, double t, const double *x, const dou
 {
     acc *a = ctx;
     double row[GB_NCOLS];
-    gb_sample(a->M, t, x, row);
+    gb_model_sample(a->M, t, x, row);
     if (a->csv) fmt_row(a, row);
     if (a->row_cb) a->row_cb(a->cb_ctx, row);
     acc_row(a, row);
@@ -302,7 +304,7 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
     memset(m, 0, sizeof *m);
     gb_model *M = sl_calloc(1, sizeof *M);
     int rc = -1;
-    if (gb_build(&c->P.gb, M, e) != 0) {
+    if (gb_model_build(&c->P.gb, M, e) != 0) {
         free(M);
         return -1;
     }
@@ -342,7 +344,7 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
     acc_free(&a);
     free(x0);
     free(atol);
-    gb_free(M);
+    gb_model_free(M);
     free(M);
     return rc;
 }
