@@ -85,11 +85,6 @@ static int animation(const cli_args *a, const scenario *s, int nok, const char *
 {
     snprintf(note, n, "The animation was not rendered (--no-animation).");
     in->anim_note = note;
-    if (in->s->trans) {
-        snprintf(note, n, "The video animation draws the study's gear set only; section 2 shows "
-                 "a sheet of poses of every gearset of this transmission.");
-        return SL_EXIT_OK;
-    }
     if (a->no_anim) return SL_EXIT_OK;
     char *nl = netrun_netlist_path(s);
     if (nl) { /* the gear-set animation needs the built-in gearbox */
@@ -137,11 +132,13 @@ static int animation(const cli_args *a, const scenario *s, int nok, const char *
     return SL_EXIT_OK;
 }
 
-/* A transmission: the schematic, a sheet of poses of every gearset (first
-** successful case) and the section's HTML into *html. Drawing failures are
-** warnings: the tables still go into the report. */
+/* A transmission: the schematic, the section's HTML into *html, and -- only
+** when no video was rendered (--no-animation, no GL) -- a sheet of poses of
+** every gearset (first successful case); with a video its contact sheet and
+** poster show the same and the sheet is not drawn (a stale one is removed).
+** Drawing failures are warnings: the tables still go into the report. */
 static void transmission(const cli_args *a, const scenario *s, const run_case_result *res,
-                         const char *out, sl_buf *html)
+                         const char *out, int have_video, sl_buf *html)
 {
     sl_err e = {0};
     const char *img = NULL;
@@ -152,7 +149,13 @@ static void transmission(const cli_args *a, const scenario *s, const run_case_re
         else if (e.msg[0] && !a->quiet)
             fprintf(stderr, "shiftlab: warning: %s\n", e.msg);
         free(sp);
-        for (int c = 0; c < s->ncases; c++) {
+        if (have_video) {
+            char *pp = sl_aprintf("%s/transmission/poses.png", out);
+            sl_err re = {0};
+            sl_remove_output(pp, &re);
+            free(pp);
+        }
+        for (int c = 0; c < s->ncases && !have_video; c++) {
             if (!res[c].ok) continue;
             char *tp = sl_aprintf("%s/cases/%s/trajectory.csv", out, s->cases[c].id);
             char *pp = sl_aprintf("%s/transmission/poses.png", out);
@@ -340,7 +343,7 @@ int cli_report(cli_args *a)
     if (code == SL_EXIT_OK) code = baseline(a, out, &bhtml, &base_diff, &cr, &rr, &in);
     in.baseline_html = bhtml.data;
     if (code == SL_EXIT_OK && s->trans) {
-        transmission(a, s, res, out, &thtml);
+        transmission(a, s, res, out, in.anim_webp || in.anim_mp4, &thtml);
         in.trans_html = thtml.data;
     }
     if (code == SL_EXIT_OK) {

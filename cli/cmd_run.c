@@ -93,6 +93,10 @@ int cli_check(cli_args *a)
     sl_buf b = {0};
     if (a->keys) {
         sc_doc(&b);
+        void *f = lazy_render_sym("anim_doc"); /* [animation], kept with its parser */
+        void (*doc)(sl_buf *) = NULL;
+        if (f) memcpy(&doc, &f, sizeof doc);
+        if (doc) doc(&b);
         fputs(b.data, stdout);
         sl_buf_free(&b);
         return 0;
@@ -103,7 +107,7 @@ int cli_check(cli_args *a)
         fprintf(stderr, "shiftlab: %s\n", e.msg);
         return SL_EXIT_INPUT;
     }
-    if (s->trans || a->json) return cli_check_trans(a, s);
+    if (a->json && !s->trans) return cli_check_trans(a, s);
     /* everything `report` will validate, before any run */
     if (has_section(s, 1, 1, 1)) {
         void *f = lazy_render_sym("cli_check_draw");
@@ -115,6 +119,7 @@ int cli_check(cli_args *a)
             return SL_EXIT_INPUT;
         }
     }
+    if (s->trans) return cli_check_trans(a, s);
     char *nlp = netrun_netlist_path(s);
     if (nlp) { /* the netlist as run will load it: grammar, engine, size caps */
         nl_model *m = netrun_load(s, nlp, &e);

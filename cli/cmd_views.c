@@ -8,7 +8,6 @@
 
 #include "cli.h"
 #include "scenario.h"
-#include "trans_scene.h"
 #include "anim_run.h"
 #include "figures.h"
 #include "report.h"
@@ -27,50 +26,8 @@ int cli_plot(cli_args *a)
     return SL_EXIT_OK;
 }
 
-/* A transmission run: the sheet of poses of every gearset (trans_scene.h),
-** since the video pipeline draws the study's set only. Returns an exit code,
-** or -1 when the run is not a transmission's. */
-static int animate_trans(cli_args *a)
-{
-    char *sp = sl_aprintf("%s/scenario.ini", a->pos[0]);
-    sl_err e = {0};
-    scenario *s = sc_load(sp, NULL, 0, &e);
-    free(sp);
-    if (!s || !s->trans) {
-        sc_free(&s);
-        return -1;
-    }
-    int ci = a->case_id ? sc_find_case(s, a->case_id) : 0;
-    if (ci < 0) {
-        fprintf(stderr, "shiftlab: animate: no case '%s' in %s\n", a->case_id, a->pos[0]);
-        sc_free(&s);
-        return SL_EXIT_INPUT;
-    }
-    int code = SL_EXIT_OK;
-    if (sl_mkdirs_in(a->pos[0], "animation", &e) == 0) {
-        char *tp = sl_aprintf("%s/cases/%s/trajectory.csv", a->pos[0], s->cases[ci].id);
-        char *pp = sl_aprintf("%s/animation/poses.png", a->pos[0]);
-        if (trscene_sheet(s->trans, tp, pp, &e) == 0) {
-            if (!a->quiet)
-                fprintf(stderr, "shiftlab: a transmission is drawn as a sheet of poses of every "
-                        "gearset: %s\n", pp);
-        } else {
-            code = sl_exit_code(&e);
-        }
-        free(tp);
-        free(pp);
-    } else {
-        code = sl_exit_code(&e);
-    }
-    if (code != SL_EXIT_OK) fprintf(stderr, "shiftlab: %s\n", e.msg);
-    sc_free(&s);
-    return code;
-}
-
 int cli_animate(cli_args *a)
 {
-    int tc = animate_trans(a);
-    if (tc >= 0) return tc;
     anim_run_opts ao = {0};
     ao.quiet = a->quiet;
     ao.size = a->size;

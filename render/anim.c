@@ -622,6 +622,7 @@ typedef struct pipe {
     unsigned char *base;   /* background + static overlay layer, BGRA w x h */
     const anim_opts *o;
     const ovl_data *od;
+    const anim_scene *sc;  /* a caller's scene (anim_render_scene), or NULL: the study's set */
     double *frame_t;
     char *frames_dir;
     int sheet_idx[SHEET_COLS * SHEET_ROWS];
@@ -720,6 +721,21 @@ static void restore(const pipe_t *p, unsigned char *px, int x0, int y0, int x1, 
 ** what a frame overwrites is restored: the overlay panels and the crop. */
 static void compose(pipe_t *p, slot *s, const fonts *f)
 {
+    if (p->sc) { /* a caller's scene: base, crop, the dynamic layer anywhere */
+        memcpy(s->px, p->base, (size_t)p->w * p->h * 4);
+        const int *b = p->box;
+        for (int y = 0; y < b[3]; y++)
+            memcpy(s->px + ((size_t)(b[1] + y) * p->w + (size_t)b[0]) * 4,
+                   s->crop + (size_t)y * b[2] * 4, (size_t)b[2] * 4);
+        cairo_surface_t *cs = cairo_image_surface_create_for_data(s->px, CAIRO_FORMAT_ARGB32,
+                                                                  p->w, p->h, p->w * 4);
+        cairo_t *cr = cairo_create(cs);
+        p->sc->overlay(p->sc->ctx, cr, p->frame_t[s->frame], ANIM_LAYER_DYNAMIC);
+        cairo_destroy(cr);
+        cairo_surface_flush(cs);
+        cairo_surface_destroy(cs);
+        return;
+    }
     if (!s->fresh || p->redraw_static) {
         memcpy(s->px, p->base, (size_t)p->w * p->h * 4);
         s->fresh = 1;
@@ -1270,8 +1286,9 @@ static double render_loop(pipe_t *p, renderer *r, const anim_track *tr, double s
         if (pick < 0) break;
         double t0 = sl_wall_time();
         sl_err le = {0};
-        int frc = render_frame(r, tr, start, p->frame_t[k], spin, o->rigid_pose,
-                               p->slots[pick].crop, &le);
+        int frc = p->sc ? p->sc->render(p->sc->ctx, p->frame_t[k], p->slots[pick].crop, &le)
+                        : render_frame(r, tr, start, p->frame_t[k], spin, o->rigid_pose,
+                                       p->slots[pick].crop, &le);
         if (frc != ANIM_OK) {
             pipe_fail(p, frc, &le);
             break;
@@ -1316,6 +1333,29 @@ static void pipe_free(pipe_t *p)
     free((void *)p->od);
 }
 
+/* Background and the static layer of a caller's scene. */
+static unsigned char *make_base_scene(int w, int h, const anim_scene *sc)
+{
+    unsigned char *b = sl_malloc((size_t)w * h * 4);
+    for (size_t i = 0; i < (size_t)w * h; i++) {
+        b[4 * i] = SCENE_BG_B;
+        b[4 * i + 1] = SCENE_BG_G;
+        b[4 * i + 2] = SCENE_BG_R;
+        b[4 * i + 3] = 255;
+    }
+    cairo_surface_t *cs = cairo_image_surface_create_for_data(b, CAIRO_FORMAT_ARGB32, w, h, w * 4);
+    cairo_t *cr = cairo_create(cs);
+    sc->overlay(sc->ctx, cr, NAN, ANIM_LAYER_STATIC);
+    cairo_destroy(cr);
+    cairo_surface_flush(cs);
+    cairo_surface_destroy(cs);
+    return b;
+}
+
+static int run_pipeline(const anim_gears *g, const anim_track *tr, const anim_scene *sc,
+                        const anim_opts *o, double start, double end, double ts, double spin,
+                        double wall0, double cpu0, anim_stats *st, sl_err *e);
+
 int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, anim_stats *st,
                 sl_err *e)
 {
@@ -1323,6 +1363,44 @@ int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, a
     double start, end, ts, spin;
     int rc = resolve_opts(g, tr, o, &start, &end, &ts, &spin, e);
     if (rc != ANIM_OK) return rc;
+    return run_pipeline(g, tr, NULL, o, start, end, ts, spin, wall0, cpu0, st, e);
+}
+
+int anim_render_scene(const anim_scene *sc, const anim_opts *o, anim_stats *st, sl_err *e)
+{
+    double wall0 = sl_wall_time(), cpu0 = sl_cpu_time();
+    if (!sc || !sc->render || !sc->overlay || !o || !o->outdir)
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: missing scene, options or outdir"),
+               ANIM_ERR_ARG;
+    if (o->width < 64 || o->height < 36 || o->width > 7680 || o->height > 4320 ||
+        o->width % 2 || o->height % 2)
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: size %dx%d must be even in "
+                         "64x36..7680x4320", o->width, o->height), ANIM_ERR_ARG;
+    if (!(o->fps > 0 && o->fps <= 240) || !(o->end > o->start) || !(o->time_scale > 0) ||
+        !(o->spin_scale > 0))
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: a scene needs fps in (0, 240], start < "
+                         "end, time_scale > 0 and spin_scale > 0"), ANIM_ERR_ARG;
+    const int *b = sc->box;
+    if (b[0] < 0 || b[1] < 0 || b[2] < 1 || b[3] < 1 || b[0] + b[2] > o->width ||
+        b[1] + b[3] > o->height)
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: scene box outside the frame"),
+               ANIM_ERR_ARG;
+    int n = anim_frame_count(o->start, o->end, o->fps, o->time_scale);
+    if (n < 1 || n > 100000)
+        return sl_seterr(e, SL_EXIT_INPUT, "animation: %d frames for window [%g, %g] s, fps %g, "
+                         "time_scale %g (allowed 1..100000)", n, o->start, o->end, o->fps,
+                         o->time_scale), ANIM_ERR_ARG;
+    return run_pipeline(NULL, NULL, sc, o, o->start, o->end, o->time_scale, o->spin_scale, wall0,
+                        cpu0, st, e);
+}
+
+/* The pipeline of anim_render (the study's set g, tr) and anim_render_scene
+** (sc; g and tr NULL), from resolved window and scales. */
+static int run_pipeline(const anim_gears *g, const anim_track *tr, const anim_scene *sc,
+                        const anim_opts *o, double start, double end, double ts, double spin,
+                        double wall0, double cpu0, anim_stats *st, sl_err *e)
+{
+    int rc;
     int N = anim_frame_count(start, end, o->fps, ts), w = o->width, h = o->height;
     anim_stats sts;
     memset(&sts, 0, sizeof sts);
@@ -1356,18 +1434,24 @@ int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, a
     }
 
     renderer r;
-    rc = renderer_open(&r, g, tr, w, h, o->msaa > 0 ? o->msaa : 4, e);
-    if (rc != ANIM_OK) {
-        pipe_free(&p);
-        return rc;
+    memset(&r, 0, sizeof r);
+    p.sc = sc;
+    if (sc) {
+        memcpy(p.box, sc->box, sizeof p.box);
+        p.base = make_base_scene(w, h, sc);
+    } else {
+        rc = renderer_open(&r, g, tr, w, h, o->msaa > 0 ? o->msaa : 4, e);
+        if (rc != ANIM_OK) {
+            pipe_free(&p);
+            return rc;
+        }
+        memcpy(p.box, r.box, sizeof p.box);
+        ovl_data *od = sl_malloc(sizeof *od);
+        ovl_build(od, tr, start, end, ts, spin, o->fps);
+        p.od = od;
+        p.base = make_base(w, h, od);
+        p.redraw_static = p.box[0] < ovl_extent(h);
     }
-    memcpy(p.box, r.box, sizeof p.box);
-
-    ovl_data *od = sl_malloc(sizeof *od);
-    ovl_build(od, tr, start, end, ts, spin, o->fps);
-    p.od = od;
-    p.base = make_base(w, h, od);
-    p.redraw_static = p.box[0] < ovl_extent(h);
     p.frame_t = sl_malloc((size_t)N * sizeof(double));
     for (int k = 0; k < N; k++) p.frame_t[k] = start + k * ts / o->fps;
     for (int k = 0; k < SHEET_COLS * SHEET_ROWS; k++)
@@ -1402,7 +1486,7 @@ int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, a
     for (int i = 0; i < started; i++) pthread_join(tids[i], NULL);
     for (int i = 0; i < cons_started; i++) pthread_join(tids[nthreads + i], NULL);
     if (!o->quiet) fprintf(stderr, "\n");
-    renderer_close(&r);
+    if (!sc) renderer_close(&r);
     for (int i = 0; i < p.nconsumers; i++) {
         if (p.cons[i].kind == CONS_WEBP) p.webp_s = p.cons[i].busy_s;
         if (p.cons[i].kind == CONS_MP4) sts.mp4_s = p.cons[i].busy_s;

@@ -162,6 +162,39 @@ int anim_angles_at(const anim_gears *g, const anim_track *tr, double start, doub
 int anim_render(const anim_gears *g, const anim_track *tr, const anim_opts *o, anim_stats *st,
                 sl_err *e);
 
+/* A scene drawn by the caller instead of the study's gear set (the
+** transmission animation, render/trans_anim.c), through the same pipeline:
+** threads, overlay compositing, WebP, MP4 (title card, chapters), GIF,
+** poster.png and the contact sheet.
+**   box      the part {x, y, w, h} of the o->width x o->height frame that
+**            `render` fills; the rest is the background
+**            (SCENE_BG_R/G/B) with the overlay;
+**   render   called on the calling thread of anim_render_scene (so a GL
+**            context the caller made current stays valid), in frame order,
+**            for simulated time t: writes box[2] x box[3] BGRA pixels,
+**            top-down, into px. Returns ANIM_OK or an ANIM_ERR_* with e;
+**   overlay  draws the overlay layers (ANIM_LAYER_* mask) of time t onto
+**            cr, a Cairo context on the whole frame in pixels; called once
+**            with ANIM_LAYER_STATIC for the base frame and then for every
+**            frame with ANIM_LAYER_DYNAMIC from several worker threads at
+**            once (it must only read ctx).
+** Every frame starts as a copy of the base frame, so the dynamic layer may
+** draw anywhere. */
+enum { ANIM_LAYER_STATIC = 1, ANIM_LAYER_DYNAMIC = 2 };
+struct _cairo;
+typedef struct anim_scene {
+    void *ctx;
+    int box[4];
+    int (*render)(void *ctx, double t, unsigned char *px, sl_err *e);
+    void (*overlay)(void *ctx, struct _cairo *cr, double t, int layers);
+} anim_scene;
+
+/* Renders the frames of sc over o->start .. o->end (required, start < end)
+** at o->time_scale (required, > 0); o->spin_scale (> 0) is only reported
+** (title card, MP4 comment, st). Outputs, threads and error behaviour as
+** anim_render. */
+int anim_render_scene(const anim_scene *sc, const anim_opts *o, anim_stats *st, sl_err *e);
+
 /* Benchmark: runs anim_render with o, then renders the same frames again and
 ** times libpng alone encoding them on one thread with the same settings.
 ** *png_only_s gets that time. Prints a summary to stderr unless o->quiet. */

@@ -20,6 +20,8 @@
 
 #include "csv.h"
 #include "rundir.h"
+#include "trans.h"
+#include "trans_anim.h"
 #include "video.h"
 
 #ifndef M_PI
@@ -319,13 +321,13 @@ typedef struct anim_keys {
     long max_pixels;
     double poster_t;
     int has_poster;
-    const kv *rec_start, *rec_end, *rec_max, *rec_size, *rec_poster, *rec_video;
+    const kv *rec_start, *rec_end, *rec_max, *rec_size, *rec_poster, *rec_video, *rec_signal;
     char size_note[256];   /* "rounded to even" note, empty if none */
 } anim_keys;
 
 static const char *ANIM_KEYS = "start, end, fps, time_scale, spin_scale, width, height, size, "
                                "max_frames, max_pixels, video, frames, gif_max_mb, gif_width, "
-                               "gif_fps, poster_t, title_s, crf, preset, encoder, msaa";
+                               "gif_fps, poster_t, title_s, crf, preset, encoder, msaa, signal";
 
 /* The error for a key of [animation] that is not in ANIM_KEYS: a "did you
 ** mean" for a near miss (as the scenario's own keys get), else the list. */
@@ -540,6 +542,12 @@ static int anim_key(const kvs *k, const kv *r, anim_opts *o, anim_keys *ak, sl_e
                          "veryfast, faster, fast, medium, slow, slower, veryslow)", where,
                          r->val);
     }
+    if (IS("signal")) { /* transmission runs: the inset plot's column */
+        if (!*r->val || strlen(r->val) > 120)
+            return sl_seterr(e, SL_EXIT_INPUT, "%s: needs a trajectory column name", where);
+        ak->rec_signal = r;
+        return 0;
+    }
     if (IS("encoder")) {
         if (!*r->val || strlen(r->val) > 64)
             return sl_seterr(e, SL_EXIT_INPUT, "%s: needs a libavcodec encoder name", where);
@@ -676,6 +684,16 @@ static void manifest_str(const char *run_dir, const char *key, char *out, size_t
 ** Case selection, stale frames, the entry point
 ** ===================================================================== */
 
+/* The default time scale of a transmission run's window ws..we with nsh
+** shifts: real time (1 simulated s per video s), so a 0.6 s shift lasts 18
+** frames at 30 fps, unless the video would then last more than 30 s (the
+** window is then played in 30 s); without shifts the window lasts 10 s. */
+static double anim_default_time_scale(double ws, double we, int nsh)
+{
+    if (nsh < 1) return (we - ws) / 10.0;
+    return fmax(1.0, (we - ws) / 30.0);
+}
+
 /* The case the animation shows by default: "baseline" when the manifest has
 ** it with status ok, else the first ok case. */
 static int default_case(const char *run_dir, char *out, size_t n, sl_err *e)
@@ -735,6 +753,7 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
     sl_out_root(o->outdir ? o->outdir : run_dir); /* animation/frames: no symlinks followed */
     int rc = ANIM_ERR_ARG;
     track_buf tb = {0};
+    tranim *ta = NULL;
     kvs k = {0};
     anim_gears g;
     double shift_start, shift_dur;
@@ -747,8 +766,16 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
                   "and the animation draws the built-in gear set only", run_dir, cid);
         goto done;
     }
-    if (read_gears(case_ini, &g, &shift_start, &shift_dur, e) != 0) goto done;
-    if (read_track(traj, &tb, e) != 0) goto done;
+    /* a transmission description: trans_anim.c draws every gearset */
+    int is_tr = stat(case_ini, &cs) == 0 ? tranim_is_transmission(case_ini, e) : 0;
+    if (is_tr < 0) goto done;
+    if (is_tr) {
+        if (!(ta = tranim_load(case_ini, traj, e))) goto done;
+        shift_start = shift_dur = NAN;
+    } else {
+        if (read_gears(case_ini, &g, &shift_start, &shift_dur, e) != 0) goto done;
+        if (read_track(traj, &tb, e) != 0) goto done;
+    }
     int have_ini = read_ini(run_ini, 1, &k, e);
     if (have_ini < 0) goto done;
 
@@ -797,7 +824,20 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
     /* shifts: chapters and the default window (first shift start - 2 s .. last
     ** shift end + 2 s, clipped to the simulation) */
     const anim_track *tr = &tb.tr;
-    double t0 = tr->t[0], t1 = tr->t[tr->n - 1];
+    double t0, t1;
+    if (ta) tranim_time_range(ta, &t0, &t1);
+    else t0 = tr->t[0], t1 = tr->t[tr->n - 1];
+    if (ak.rec_signal) {
+        char where[600];
+        snprintf(where, sizeof where, "%s:%d", k.file, ak.rec_signal->line);
+        if (!ta) {
+            sl_seterr(e, SL_EXIT_INPUT, "%s: animation.signal: the study's gear-set animation "
+                      "plots the output speed; signal chooses the inset plot of a transmission "
+                      "run", where);
+            goto done;
+        }
+        if (tranim_set_signal(ta, ak.rec_signal->val, where, e) != 0) goto done;
+    }
     char *metrics = rd_case_file(run_dir, cid, "metrics.json");
     int nsh = read_shifts(metrics, shift_start, shift_dur, &shifts, &shift_ends, e);
     free(metrics);
@@ -863,7 +903,8 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
     ao.title = title;
     ao.subtitle = subtitle;
 
-    double ts = ao.time_scale > 0 ? ao.time_scale : (we - ws) / 10.0;
+    double ts = ao.time_scale > 0 ? ao.time_scale
+                : ta ? anim_default_time_scale(ws, we, nsh) : (we - ws) / 10.0;
     int nframes = anim_frame_count(ws, we, ao.fps, ts);
     if (nframes < 1 || nframes > ak.max_frames) {
         char where[64] = "";
@@ -899,13 +940,20 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
             unlink(op);
             free(op);
         }
-    rc = anim_render(&g, tr, &ao, st, e);
+    if (ta) {
+        ao.time_scale = ts;
+        if (!(ao.spin_scale > 0)) ao.spin_scale = tranim_auto_spin(ta, ws, we, ao.fps, ts);
+        rc = tranim_render(ta, &ao, shift_ends, st, e);
+    } else {
+        rc = anim_render(&g, tr, &ao, st, e);
+    }
     if (st) snprintf(st->size_note, sizeof st->size_note, "%s", ak.size_note);
 done:
     free(shifts);
     free(shift_ends);
     kvs_free(&k);
     free(tb.buf);
+    tranim_free(&ta);
     free(traj);
     free(case_ini);
     free(run_ini);
@@ -951,14 +999,26 @@ int anim_check_scenario(const scenario *s, sl_err *e)
     const sc_case *c = &s->cases[sc_main_case(s)];
     double t1 = c->P.sim.end, ws = 0, we = t1;
     double ss = c->P.gb.t_shift, sd = c->P.gb.d_shift;
+    int nsh = 0;
+    if (s->trans && s->trans->nshifts > 0) { /* the whole sequence, as anim_from_run */
+        const tr_desc *t = s->trans;
+        nsh = t->nshifts;
+        ss = t->shift[0].start;
+        sd = t->shift[nsh - 1].start + t->shift[nsh - 1].duration - ss;
+    }
     if (ss > 0 && ss < t1) {
         ws = fmax(0, ss - 2);
         we = fmin(t1, ss + sd + 2);
     }
     if (rc == 0 && ak.has_start) ws = ak.start;
     if (rc == 0 && ak.has_end) we = fmin(ak.end, t1);
+    if (rc == 0 && ak.rec_signal && !s->trans)
+        rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: animation.signal: the study's gear-set "
+                       "animation plots the output speed; signal chooses the inset plot of a "
+                       "transmission run", k.file, ak.rec_signal->line);
     if (rc == 0 && we > ws) {
-        double ts = ao.time_scale > 0 ? ao.time_scale : (we - ws) / 10.0;
+        double ts = ao.time_scale > 0 ? ao.time_scale
+                    : s->trans ? anim_default_time_scale(ws, we, nsh) : (we - ws) / 10.0;
         int nframes = anim_frame_count(ws, we, ao.fps, ts);
         if (nframes < 1 || nframes > ak.max_frames) {
             char where[300] = "";
@@ -970,6 +1030,47 @@ int anim_check_scenario(const scenario *s, sl_err *e)
     }
     kvs_free(&k);
     return rc;
+}
+
+/* }==================================================================== */
+
+/* {====================================================================
+** Documentation (`shiftlab check --keys`)
+** ===================================================================== */
+
+void anim_doc(sl_buf *out)
+{
+    static const char *rows[][4] = {
+        {"start", "shift-2", "s", "window start (default: first shift start - 2 s, clipped)"},
+        {"end", "shift+2", "s", "window end (default: last shift end + 2 s, clipped)"},
+        {"fps", "30", "1/s", "video frames per second, (0, 240]"},
+        {"time_scale", "auto", "s/s", "simulated s per video s; default: study 10 video s, "
+                                      "transmission with shifts real time (1; the window in "
+                                      "at most 30 s)"},
+        {"spin_scale", "auto", "-", "shown angle / real angle (default: fastest tooth <= 1/4 "
+                                    "pitch per frame)"},
+        {"size", "1280x720", "px", "WxH (or width, height; --size wins), odd values rounded up"},
+        {"width", "1280", "px", "frame width (see size)"},
+        {"height", "720", "px", "frame height (see size)"},
+        {"max_pixels", "8294400", "px", "cap on width x height"},
+        {"max_frames", "2000", "-", "refuse longer videos, 1..100000"},
+        {"video", "webp, mp4", "-", "any of webp, mp4, gif"},
+        {"frames", "none", "-", "png also writes frames/frame_NNNN.png"},
+        {"title_s", "1.5", "s", "MP4 title card, 0..10"},
+        {"poster_t", "shift mid", "s", "simulated time of poster.png"},
+        {"crf", "18", "-", "x264 CRF 0..51"},
+        {"preset", "veryfast", "-", "x264 preset"},
+        {"encoder", "libx264", "-", "libavcodec H.264 encoder"},
+        {"gif_max_mb", "8", "MiB", "GIF size cap"},
+        {"gif_width", "640", "px", "GIF first-attempt width"},
+        {"gif_fps", "15", "1/s", "GIF first-attempt rate"},
+        {"msaa", "4", "-", "GL multisampling 1, 2, 4"},
+        {"signal", "INPUT_rad_s", "-", "transmission runs: the trajectory column of the inset "
+                                       "plot (default the input shaft speed)"},
+    };
+    for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++)
+        sl_buf_printf(out, "%-8s %-28s %-12s %-14s %s\n", "animation", rows[i][0], rows[i][1],
+                      rows[i][2], rows[i][3]);
 }
 
 /* }==================================================================== */

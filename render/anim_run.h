@@ -77,4 +77,8 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
 ** any run (`shiftlab check`). 0 or -1 with e (file:line). */
 int anim_check_scenario(const scenario *s, sl_err *e);
 
+/* Appends one line per [animation] key (section, key, default, unit,
+** meaning; the layout of sc_doc) for `shiftlab check --keys`. */
+void anim_doc(sl_buf *out);
+
 #endif

@@ -650,3 +650,65 @@ int scene_draw(scene *s, const scene_camera *cam, const gear_angles *a, int w, i
 }
 
 /* }==================================================================== */
+
+/* {====================================================================
+** The mesh builders for other scenes (render/trans_gl.c)
+** ===================================================================== */
+
+static mesh from_pub(const scene_mesh *p)
+{
+    mesh m = {p->nv, p->capv, p->ni, p->capi, p->v, p->idx};
+    return m;
+}
+
+static void to_pub(const mesh *m, scene_mesh *p)
+{
+    p->nv = m->nv; p->capv = m->capv; p->ni = m->ni; p->capi = m->capi;
+    p->v = m->v; p->idx = m->idx;
+}
+
+void scene_mesh_gear(scene_mesh *pm, const gear_poly *p, int z, double rroot, double rbore,
+                     double z0, double z1)
+{
+    mesh m = from_pub(pm);
+    gear_body(&m, p, z, rroot, rbore, z0, z1);
+    to_pub(&m, pm);
+}
+
+void scene_mesh_ring(scene_mesh *pm, const gear_poly *p, int z, double rroot, double rout,
+                     double z0, double z1)
+{
+    mesh m = from_pub(pm);
+    ring_body(&m, p, z, rroot, rout, z0, z1);
+    to_pub(&m, pm);
+}
+
+void scene_mesh_cylinder(scene_mesh *pm, double cx, double cy, double r, double z0, double z1,
+                         int n)
+{
+    mesh m = from_pub(pm);
+    cylinder(&m, cx, cy, r, z0, z1, (size_t)n);
+    to_pub(&m, pm);
+}
+
+void scene_mesh_annulus(scene_mesh *pm, double r0, double r1, double z0, double z1, int n)
+{
+    mesh m = from_pub(pm);
+    annulus(&m, r0, r1, z0, z1, (size_t)n);
+    to_pub(&m, pm);
+}
+
+void scene_mesh_free(scene_mesh *pm)
+{
+    free(pm->v);
+    free(pm->idx);
+    memset(pm, 0, sizeof *pm);
+}
+
+void scene_shaders(const char **vs, const char **fs)
+{
+    *vs = VS;
+    *fs = FS;
+}
+
+/* }==================================================================== */

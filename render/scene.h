@@ -91,4 +91,31 @@ void scene_model_matrix(const gear_place *p, double m[16]);
 int scene_draw(scene *s, const scene_camera *cam, const gear_angles *a, int w, int h,
                sl_err *e);
 
+/* ---- mesh builders for other scenes (render/trans_gl.c) ----
+** The same CPU meshes scene_create builds: vertices of 6 floats (position,
+** normal), 32-bit triangle indices; each call appends to m (start from a
+** zeroed scene_mesh; free with scene_mesh_free). Only the +z faces are built
+** (the camera looks from +z). */
+typedef struct scene_mesh {
+    size_t nv, capv, ni, capi;
+    float *v;
+    unsigned *idx;
+} scene_mesh;
+/* External gear: toothed wall of outline p (z teeth, root radius rroot)
+** from z0 to z1 and the +z face down to the bore rbore. */
+void scene_mesh_gear(scene_mesh *m, const gear_poly *p, int z, double rroot, double rbore,
+                     double z0, double z1);
+/* Ring: internal toothed wall, the +z face out to the rim rout, the rim wall. */
+void scene_mesh_ring(scene_mesh *m, const gear_poly *p, int z, double rroot, double rout,
+                     double z0, double z1);
+/* Cylinder at (cx, cy) of radius r from z0 to z1 with its +z end, n segments. */
+void scene_mesh_cylinder(scene_mesh *m, double cx, double cy, double r, double z0, double z1,
+                         int n);
+/* Annulus plate r0 < r1 from z0 to z1 (walls and the +z face), n segments. */
+void scene_mesh_annulus(scene_mesh *m, double r0, double r1, double z0, double z1, int n);
+void scene_mesh_free(scene_mesh *m);
+/* The GLSL 3.30 sources of scene_draw's per-vertex Blinn-Phong program
+** (uniforms uMVP, uModel, uColor, uEye, uSpec, uAlpha; static strings). */
+void scene_shaders(const char **vs, const char **fs);
+
 #endif
