@@ -27,6 +27,9 @@ Sections:
             video_frames_per_s and video_cpu_ms_per_frame.
   long_run  peak RSS of `shiftlab run` for a 200 s and a 2000 s baseline.
   report    `make report`: wall time, peak RSS, size of the report directory.
+  trans_video  the ZF 8HP's sequence video (`shiftlab animate`, 1280x720, real
+            time, 4 gearsets): trans_video_frames_per_s, _cpu_ms_per_frame;
+            `shiftlab report zf8hp.ini`: trans_report_wall_s, _cpu_s, _dir_mb.
   study     bench/study_bench.py: a 10 000-case metrics-only study, cases/s
             and peak RSS.
 """
@@ -296,6 +299,39 @@ def report():
         results["report_dir_mb"] = du_mb("out/paper")
 
 
+@section("trans_video")
+def trans_video():
+    """The ZF 8HP70's whole upshift sequence as a video (WebP + MP4, 1280x720,
+    real time: 558 frames of 4 gearsets, rendering included), `shiftlab
+    animate` of one run, median of 3 (CPU per frame from wait4); and
+    `shiftlab report scenarios/transmissions/zf8hp.ini` wall and CPU."""
+    d = os.path.join(OUT, "trans")
+    shutil.rmtree(d, ignore_errors=True)
+    timed(["./shiftlab", "run", "scenarios/transmissions/zf8hp.ini", "-o", d, "--quiet"])
+    runs = []
+    for _ in range(3):
+        _, cpu, wall, _ = timed(["./shiftlab", "animate", d, "--quiet"])
+        runs.append((cpu, wall))
+    out = subprocess.run(["ffprobe", "-v", "error", "-select_streams", "v:0", "-count_packets",
+                          "-show_entries", "stream=nb_read_packets", "-of", "csv=p=0",
+                          os.path.join(d, "animation", "gearset.mp4")],
+                         capture_output=True, text=True).stdout.strip()
+    mp4_frames = int(out) if out.isdigit() else 0
+    frames = mp4_frames - 45 if mp4_frames > 45 else 0  # 1.5 s title card at 30 frames/s
+    if frames:
+        results["trans_video_frames"] = frames
+        results["trans_video_cpu_ms_per_frame"] = 1e3 * statistics.median(r[0] for r in runs) / frames
+        results["trans_video_frames_per_s"] = frames / statistics.median(r[1] for r in runs)
+    shutil.rmtree(d, ignore_errors=True)
+    _, cpu, wall, rss = timed(["./shiftlab", "report", "scenarios/transmissions/zf8hp.ini",
+                               "-o", d, "--quiet"])
+    results["trans_report_wall_s"] = wall
+    results["trans_report_cpu_s"] = cpu
+    results["trans_report_peak_rss_mb"] = rss
+    results["trans_report_dir_mb"] = du_mb(d)
+    shutil.rmtree(d, ignore_errors=True)
+
+
 @section("study")
 def study():
     sys.path.insert(0, os.path.join(ROOT, "bench"))
@@ -326,6 +362,8 @@ TARGETS = [
      "`shiftlab animate` / libpng on the same frames, level, 2 threads (wall)"),
     ("video_frames_per_s", ">=", 40, "frames/s",
      "video pipeline 1280x720, WebP + MP4, rendering included (bench_video)"),
+    ("trans_video_frames_per_s", ">=", 20, "frames/s",
+     "8HP sequence video 1280x720, 4 gearsets, WebP + MP4 (`shiftlab animate`, wall)"),
     ("long_run_peak_rss_mb", "<=", 80, "MB", "peak RSS of a 2000 s baseline run"),
     ("report_wall_s", "<=", 5, "s", "`make report` after the build (wall)"),
     ("report_peak_rss_mb", "<", 1024, "MB", "`make report` peak RSS"),

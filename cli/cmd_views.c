@@ -39,8 +39,10 @@ int cli_animate(cli_args *a)
         return sl_exit_code(&e);
     }
     if (!a->quiet) {
-        fprintf(stderr, "shiftlab: %d frames at %.1f frames/s into %s/animation\n", st.frames,
-                st.fps, a->pos[0]);
+        fprintf(stderr, "shiftlab: %d frames at %.1f frames/s into %s/animation (CPU %.1f ms "
+                "per frame, %.1f ms of it rendering on the GL thread)\n", st.frames, st.fps,
+                a->pos[0], st.frames ? 1e3 * st.cpu_s / st.frames : 0.0,
+                st.frames ? 1e3 * st.render_s / st.frames : 0.0);
         if (st.outputs & ANIM_OUT_MP4)
             fprintf(stderr, "shiftlab: gearset.mp4: %dx%d, %d frames (%d of title card), %d "
                     "chapter(s), %.2f MB\n", st.width, st.height, st.mp4_frames,

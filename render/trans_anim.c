@@ -518,7 +518,7 @@ static void overlay_cb(void *ctx, struct _cairo *cr, double t, int layers)
     double lx = tx + tw + 12, lw = W - lx - 16;
     int ns = tr->nshafts, cols = ns <= 12 ? 4 : (ns + 2) / 3;
     if (cols > ns) cols = ns > 0 ? ns : 1;
-    double cw = lw / cols;
+    double cw = (lw - 24) / cols;
     if (st) {
         panel(cr, S, lx, ty, lw, th);
         txt(&p, 0, 12, lx + 12, ty + 6, 0, "shafts \xe2\x80\x94 each member takes its shaft's "
