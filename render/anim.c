@@ -1108,8 +1108,15 @@ static unsigned char *make_title(int w, int h, const anim_opts *o, double start,
     pango_layout_set_wrap(lay, PANGO_WRAP_WORD_CHAR);
     char line[512];
     struct { const char *text; const char *font; double pt; double rgb[3]; } rows[3];
-    snprintf(line, sizeof line, "%.4g\xe2\x80\x93%.4g s simulated, slowed \xc3\x97%.3g, rotation "
-             "scaled \xc3\x97%.3g", start, end, ts > 0 ? 1 / ts : 0, spin);
+    if (ts > 0 && ts < 1 - 1e-12) /* the study's case: slow motion */
+        snprintf(line, sizeof line, "%.4g\xe2\x80\x93%.4g s simulated, slowed \xc3\x97%.3g, "
+                 "rotation scaled \xc3\x97%.3g", start, end, 1 / ts, spin);
+    else if (ts > 1 + 1e-12)
+        snprintf(line, sizeof line, "%.4g\xe2\x80\x93%.4g s simulated, sped up \xc3\x97%.3g, "
+                 "rotation scaled \xc3\x97%.3g", start, end, ts, spin);
+    else
+        snprintf(line, sizeof line, "%.4g\xe2\x80\x93%.4g s simulated, in real time, rotation "
+                 "scaled \xc3\x97%.3g", start, end, spin);
     rows[0].text = o->title && *o->title ? o->title : "shiftlab";
     rows[0].font = "DejaVu Sans Bold";
     rows[0].pt = 40;

@@ -895,6 +895,17 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
     const kv *rt = kv_get(&k, "report", "title");
     manifest_str(run_dir, "scenario_name", title, sizeof title);
     if (rt && *rt->val) snprintf(title, sizeof title, "%s", rt->val);
+    else if (ta && tranim_name(ta)[0]) { /* "ZF 8HP70 · 1→2→3 …" */
+        size_t L = (size_t)snprintf(title, sizeof title, "%s", tranim_name(ta));
+        for (int i = 0; i < nsh && L < sizeof title - 40; i++) {
+            int chain = i > 0 && strcmp(shifts[i].from, shifts[i - 1].to) == 0;
+            if (chain)
+                L += (size_t)snprintf(title + L, sizeof title - L, "\xe2\x86\x92%s", shifts[i].to);
+            else
+                L += (size_t)snprintf(title + L, sizeof title - L, "%s%s\xe2\x86\x92%s",
+                                      i ? ", " : " \xc2\xb7 ", shifts[i].from, shifts[i].to);
+        }
+    }
     if (!title[0]) snprintf(title, sizeof title, "shiftlab");
     char hash[80];
     manifest_str(run_dir, "scenario_hash", hash, sizeof hash);

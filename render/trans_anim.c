@@ -317,6 +317,8 @@ double tranim_auto_spin(const tranim *a, double start, double end, double fps,
     return (mm >= 5 ? 5 : mm >= 2 ? 2 : 1) * p10;
 }
 
+const char *tranim_name(const tranim *a) { return a->t->name; }
+
 int tranim_member(const tranim *a, const char *name)
 {
     for (int m = 0; m < a->t->nmembers; m++)

@@ -59,6 +59,9 @@ int tranim_render(tranim *a, const anim_opts *o, const double *shift_ends, anim_
 int tranim_render_scene_only(tranim *a, int w, int h, double start, double t, double spin,
                              unsigned char *px, int member, double member_px[2], sl_err *e);
 
+/* The transmission's name ([transmission] name; may be ""). */
+const char *tranim_name(const tranim *a);
+
 /* The global member id of "GEARSET.member" or -1. */
 int tranim_member(const tranim *a, const char *name);
 
