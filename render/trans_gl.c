@@ -45,7 +45,7 @@ typedef struct cell {
     int n;                           /* planets per kind */
     double orbit[2], ang[2][GEAR_MAX_PLANETS], phase[2][GEAR_MAX_PLANETS];
     double sun_phase, ring_phase;
-    double rim, zlo, zhi, shaft_r, shaft_top;
+    double rim, zlo, zhi, shaft_r, shaft_top, pitch_px;
     double probe[3][3];              /* sun, ring, carrier face points (local, rest pose) */
     gpu sun, shaft, pl[2], ring, back, pins, front;
     scene_camera cam;
@@ -103,6 +103,48 @@ static void wheel_spec(const tr_gearset *G, int w, gear_spec *g)
     g->alpha = G->alpha_deg * M_PI / 180;
     g->x = G->x[w];
     g->thin = 0.04;
+}
+
+/* Below this tooth pitch on screen (pixels) a wheel is drawn with straight
+** flanks: four points per tooth (root and tip corners on the true involute's
+** angles) instead of gear_outline_lod's 10-12. At 8-9 px per tooth (every
+** wheel of the 8HP at 1280x720) the involute's curvature spans a fraction of
+** a pixel, and llvmpipe's multisampled rasteriser pays per triangle edge:
+** the straight teeth take 44 % fewer triangles (measured: README,
+** "Transmission runs"). */
+#define LOD_PITCH_PX 11.0
+
+/* Straight-flank outline of g (the layout of gear_outline: tooth 0 on +x,
+** counter-clockwise; internal: the ring's toothed boundary). */
+static void outline_coarse(const gear_spec *g, gear_poly *out)
+{
+    double ra = gear_tip_radius(g), rf = gear_root_radius(g), rb = gear_base_radius(g);
+    double ht = gear_flank_half_angle(g, fmax(ra, rb * 1.0000001));
+    double hr = gear_flank_half_angle(g, fmax(rf, rb * 1.0000001));
+    out->n = 4 * (size_t)g->z;
+    out->xy = sl_malloc(out->n * 2 * sizeof(double));
+    for (int k = 0; k < g->z; k++) {
+        double a = 2 * M_PI * k / g->z;
+        /* external: root, tip, tip, root; internal (tips inside): the same order
+        ** of angles, the tooth wider at the root (outside) */
+        const double ang[4] = {a - hr, a - ht, a + ht, a + hr};
+        const double rad[4] = {rf, ra, ra, rf};
+        for (int i = 0; i < 4; i++) {
+            out->xy[2 * (4 * k + i)] = rad[i] * cos(ang[i]);
+            out->xy[2 * (4 * k + i) + 1] = rad[i] * sin(ang[i]);
+        }
+    }
+}
+
+/* gear_outline_lod, or the straight-flank outline when the teeth are small on
+** screen (pitch_px pixels per tooth). */
+static int outline(const gear_spec *g, double pitch_px, gear_poly *out, sl_err *e)
+{
+    if (pitch_px < LOD_PITCH_PX) {
+        outline_coarse(g, out);
+        return GEAR_OK;
+    }
+    return gear_outline_lod(g, FLANK_RES, 1, out, e);
 }
 
 /* Rotation of gear 2 meshing (external) with gear 1 at rotation th1, centre
@@ -202,7 +244,25 @@ static void gpu_free(gpu *g)
     memset(g, 0, sizeof *g);
 }
 
-/* Builds and uploads the meshes of cell c. */
+/* The outer sizes of cell c (for the camera fit, before any mesh): the rim,
+** the depth range, the shaft. The same formulas as cell_meshes. */
+static void cell_dims(cell *c, const tr_gearset *G)
+{
+    double m = G->module_mm * 1e-3, b = G->face_mm * 1e-3;
+    double gap = 0.6 * m, tp = 0.16 * b + 0.8 * m;
+    gear_spec sun, ring, po;
+    wheel_spec(G, c->rear ? TR_G_SUNL : TR_G_SUN, &sun);
+    wheel_spec(G, TR_G_RING, &ring);
+    wheel_spec(G, c->kind[c->npl - 1] ? TR_G_P2 : TR_G_P1, &po);
+    c->shaft_r = 0.42 * gear_root_radius(&sun);
+    c->shaft_top = b / 2 + 0.25 * b;
+    c->rim = !c->rear ? gear_root_radius(&ring) + 0.12 * gear_pitch_radius(&ring)
+                      : c->orbit[c->npl - 1] + gear_tip_radius(&po) + 2 * m;
+    c->zlo = -b / 2 - gap - tp;
+    c->zhi = c->shaft_top;
+}
+
+/* Builds and uploads the meshes of cell c (its camera set). */
 static int cell_meshes(trgl *T, cell *c, const tr_gearset *G, sl_err *e)
 {
     double m = G->module_mm * 1e-3, b = G->face_mm * 1e-3;
@@ -212,11 +272,18 @@ static int cell_meshes(trgl *T, cell *c, const tr_gearset *G, sl_err *e)
     wheel_spec(G, TR_G_P1, &pl[0]);
     if (G->type != TR_SIMPLE) wheel_spec(G, TR_G_P2, &pl[1]);
     wheel_spec(G, TR_G_RING, &ring);
+    /* pixels per tooth pitch: the projected length of one module x pi at the
+    ** set's centre (the scale of every wheel of the cell) */
+    double pa[3] = {0, 0, z1}, pb[3] = {M_PI * m, 0, z1}, xa, ya, xb, yb, pitch_px = 1e9;
+    if (scene_project(&c->cam, c->vp[2], c->vp[3], pa, &xa, &ya) == 0 &&
+        scene_project(&c->cam, c->vp[2], c->vp[3], pb, &xb, &yb) == 0)
+        pitch_px = hypot(xb - xa, yb - ya);
+    c->pitch_px = pitch_px;
     gear_poly ps = {0}, pp[2] = {{0}}, pr = {0};
-    int rc = gear_outline_lod(&sun, FLANK_RES, 1, &ps, e);
+    int rc = outline(&sun, pitch_px, &ps, e);
     for (int k = 0; k < c->npl && rc == GEAR_OK; k++)
-        rc = gear_outline_lod(&pl[c->kind[k]], FLANK_RES, 1, &pp[k], e);
-    if (rc == GEAR_OK && !c->rear) rc = gear_outline_lod(&ring, FLANK_RES, 1, &pr, e);
+        rc = outline(&pl[c->kind[k]], pitch_px, &pp[k], e);
+    if (rc == GEAR_OK && !c->rear) rc = outline(&ring, pitch_px, &pr, e);
     if (rc != GEAR_OK) {
         gear_poly_free(&ps);
         gear_poly_free(&pp[0]);
@@ -431,12 +498,13 @@ trgl *trgl_create(const tr_desc *t, int w, int h, int msaa, sl_err *e)
     T->u_eye = glGetUniformLocation(T->prog, "uEye");
     T->u_alpha = glGetUniformLocation(T->prog, "uAlpha");
     T->u_spec = glGetUniformLocation(T->prog, "uSpec");
+    for (int i = 0; i < T->ncell; i++) cell_dims(&T->c[i], &t->set[T->c[i].set]);
+    cameras(T, t);
     for (int i = 0; i < T->ncell; i++)
         if (cell_meshes(T, &T->c[i], &t->set[T->c[i].set], e) != 0) {
             trgl_free(&T);
             return NULL;
         }
-    cameras(T, t);
     GLenum err = glGetError();
     if (err != GL_NO_ERROR) {
         sl_seterr(e, SL_ERR_UNAVAILABLE, "transmission scene: GL error 0x%x uploading meshes",
