@@ -21,7 +21,8 @@
 **   - the report of zf8hp.ini embeds the MP4 in <video controls poster=...>
 **     with the WebP fallback;
 **   - bad input: animation.signal naming no column (did you mean), and
-**     animation.signal on a study run, exit 2 with file:line.
+**     animation.signal on a study run, exit 2 with file:line;
+**   - every [animation] key the parser knows is in `check --keys`.
 */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -385,6 +386,37 @@ static void test_bad_signal(void **state)
     free(out);
 }
 
+/* Every key the [animation] parser knows (its "known:" list) is documented
+** in `shiftlab check --keys`, and animation.signal has its did-you-mean. */
+static void test_keys_documented(void **state)
+{
+    (void)state;
+    char *err = sh_out("%s check scenarios/baseline.ini --set animation.zzzzzzzzzzzz=1 2>&1",
+                       tu_tool());
+    const char *k = strstr(err, "(known: ");
+    if (!k) fail_msg("no key list in: %s", err);
+    char *keys = sh_out("%s check --keys", tu_tool());
+    char list[1024];
+    snprintf(list, sizeof list, "%s", k + 8);
+    char *close = strchr(list, ')');
+    if (close) *close = 0;
+    int n = 0;
+    char *save = NULL;
+    for (char *t = strtok_r(list, ", ", &save); t; t = strtok_r(NULL, ", ", &save), n++) {
+        char pat[96];
+        snprintf(pat, sizeof pat, "animation %s ", t);
+        if (!strstr(keys, pat)) fail_msg("animation.%s is not in check --keys", t);
+    }
+    assert_true(n >= 22);
+    assert_non_null(strstr(keys, "animation signal "));
+    free(keys);
+    free(err);
+    err = sh_out("%s check scenarios/transmissions/zf8hp.ini --set animation.signl=x 2>&1",
+                 tu_tool());
+    if (!strstr(err, "did you mean animation.signal?")) fail_msg("no hint: %s", err);
+    free(err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -395,6 +427,7 @@ int main(void)
         cmocka_unit_test(test_tiles_change),
         cmocka_unit_test(test_report),
         cmocka_unit_test(test_bad_signal),
+        cmocka_unit_test(test_keys_documented),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
