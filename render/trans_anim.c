@@ -493,8 +493,14 @@ static void overlay_cb(void *ctx, struct _cairo *cr, double t, int layers)
         panel(cr, S, tx, ty, tw, th);
         txt(&p, 1, 18, tx + 14, ty + 8, 0, tr->name[0] ? tr->name : "transmission", TXT[0],
             TXT[1], TXT[2]);
-        snprintf(buf, sizeof buf, "%d gearset%s \xc2\xb7 %d shift elements \xc2\xb7 %d gears",
-                 tr->nsets, tr->nsets == 1 ? "" : "s", tr->nelems, tr->ngears);
+        /* both scales on every frame, as the study's overlay */
+        double ts = a->o->time_scale;
+        char tsb[48];
+        if (fabs(ts - 1) < 1e-12) snprintf(tsb, sizeof tsb, "real time");
+        else if (ts < 1) snprintf(tsb, sizeof tsb, "slowed \xc3\x97%.3g", 1 / ts);
+        else snprintf(tsb, sizeof tsb, "sped up \xc3\x97%.3g", ts);
+        snprintf(buf, sizeof buf, "%d gearset%s \xc2\xb7 %s \xc2\xb7 rotation \xc3\x97%.3g "
+                 "(shown / real angle)", tr->nsets, tr->nsets == 1 ? "" : "s", tsb, a->spin);
         txt(&p, 0, 13, tx + 14, ty + 34, 0, buf, DIM[0], DIM[1], DIM[2]);
     }
     if (dy) {
