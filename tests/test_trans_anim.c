@@ -19,7 +19,7 @@
 **     1->2) is open before, slipping in the inertia phase and locked after;
 **     clutch C (offgoing) goes from locked to open;
 **   - the report of zf8hp.ini embeds the MP4 in <video controls poster=...>
-**     with the WebP fallback;
+**     with the WebP fallback, and headless Chromium decodes that video;
 **   - bad input: animation.signal naming no column (did you mean), and
 **     animation.signal on a study run, exit 2 with file:line;
 **   - every [animation] key the parser knows is in `check --keys`.
@@ -331,6 +331,65 @@ static void test_tiles_change(void **state)
     tranim_free(&a);
 }
 
+/* Headless Chromium opens the report with a checker script appended: every
+** image loads, and the <video> decodes the H.264 file at its size (as
+** tests/test_report.c does for the study's report). */
+static void browser_check(const char *dir)
+{
+    const char *c[] = {"/usr/bin/chromium", "/usr/bin/chromium-browser", NULL}, *chrome = NULL;
+    for (int i = 0; c[i]; i++)
+        if (access(c[i], X_OK) == 0) chrome = c[i];
+    if (!chrome) TU_SKIP_MISSING_TOOL("chromium", "the browser check of the transmission report");
+    char p[600];
+    snprintf(p, sizeof p, "%s/index.html", dir);
+    sl_err e = {0};
+    size_t len;
+    char *html = sl_read_file(p, 1 << 26, &len, &e);
+    assert_non_null(html);
+    char *end = strstr(html, "</body>");
+    assert_non_null(end);
+    snprintf(p, sizeof p, "%s/check.html", dir);
+    FILE *fp = fopen(p, "w");
+    assert_non_null(fp);
+    fwrite(html, 1, (size_t)(end - html), fp);
+    free(html);
+    fputs("<script>window.addEventListener('load', function () {"
+          " var imgs = document.images, bad = 0;"
+          " for (var i = 0; i < imgs.length; i++) if (!imgs[i].complete || imgs[i].naturalWidth === 0) bad++;"
+          " document.body.setAttribute('data-broken', bad);"
+          " var v = document.getElementById('gearset-video');"
+          " if (!v) { document.body.setAttribute('data-video', 'none'); return; }"
+          " function vv() { document.body.setAttribute('data-video', v.error ? 'error ' +"
+          "   v.error.code : v.videoWidth + 'x' + v.videoHeight + ' ' + v.readyState); }"
+          " v.addEventListener('loadeddata', vv); v.addEventListener('error', vv, true);"
+          " v.preload = 'auto'; v.load(); });</script></body></html>\n", fp);
+    fclose(fp);
+    char *dom = NULL;
+    for (int attempt = 0; attempt < 3; attempt++) { /* media decodes in real time */
+        free(dom);
+        assert_int_equal(tu_sh("%s --headless --no-sandbox --disable-gpu --no-first-run "
+                               "--disable-background-networking --disable-component-update "
+                               "--disable-sync --allow-file-access-from-files "
+                               "--user-data-dir=%s/chrome --virtual-time-budget=20000 "
+                               "--dump-dom file://%s > %s/dom.html 2>/dev/null",
+                               chrome, dir, p, dir), 0);
+        char dp[600];
+        snprintf(dp, sizeof dp, "%s/dom.html", dir);
+        dom = sl_read_file(dp, 1 << 26, &len, &e);
+        assert_non_null(dom);
+        if (strstr(dom, "data-video=\"")) break;
+    }
+    const char *b = strstr(dom, "data-broken=\"");
+    if (!b) fail_msg("the checker did not run in Chromium");
+    assert_int_equal(atoi(b + 13), 0);
+    const char *vd = strstr(dom, "data-video=\"");
+    if (!vd) fail_msg("the video element never loaded its data in Chromium");
+    if (strncmp(vd + 12, "320x180 ", 8) != 0)
+        fail_msg("video in Chromium: '%.40s', want 320x180", vd + 12);
+    assert_true(atoi(vd + 20) >= 2);
+    free(dom);
+}
+
 /* `shiftlab report zf8hp.ini` (small and short: 320x180, the whole sequence
 ** at 4 simulated s per video s) embeds the video with its poster and the
 ** WebP fallback, and draws no sheet of poses beside it. */
@@ -364,6 +423,7 @@ static void test_report(void **state)
     }
     snprintf(p, sizeof p, "%s/transmission/poses.png", dir);
     assert_int_not_equal(access(p, F_OK), 0);
+    browser_check(dir);
     tu_rmrf(dir);
 }
 
