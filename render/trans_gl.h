@@ -61,7 +61,7 @@ void trgl_cell(const trgl *g, int i, int rect[4], char *caption, size_t n);
 
 /* Pixel (x right, y down, in the w x h image) of a point on the front face
 ** of `member` (global id) at the rest pose: the sun's and the ring's faces
-** half-way across, the carrier's back plate between two planets. The first
+** half-way across, the carrier's front plate between two planets. The first
 ** cell showing the member is used. Returns 0, or -1 for an unknown member. */
 int trgl_member_pixel(const trgl *g, int member, double *px, double *py);
 
