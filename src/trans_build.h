@@ -3,16 +3,29 @@
 ** (trans.h), and its shift scheduler.
 **
 ** Graph: one 1-junction with an I element per shaft (the members' inertias,
-** planet orbit masses on the carriers, drums, the engine on the input), one
-** per planet type (N planets lumped, absolute speed); every mesh a 0-junction
-** of its deflection rate in the carrier frame (physics.md 1.1) with a
-** spring (ISO 6336 c_gamma_alpha, N meshes in parallel) and a damper;
-** grounded shafts are zero-flow sources; clutches are law-driven R elements
-** on the relative speed of their shafts, brakes on their shaft's speed,
-** one-way clutches the ratchet law of physics.md 3; the input is an effort
-** source (engine torque schedule) with a viscous drag; the output drives a
-** load inertia through a spring-damper, or with a vehicle the wheels through
-** the final drive and the half-shafts, with rolling, grade and drag loads.
+** planet orbit masses on the carriers, drums, the engine on the input; or
+** the shaft's given inertia_total), one per planet type (N planets lumped,
+** absolute speed); every mesh a 0-junction of its deflection rate in the
+** carrier frame (physics.md 1.1) with a spring (ISO 6336 c_gamma_alpha, N
+** meshes in parallel, or given) and a damper (a damping ratio on the two
+** wheels' reduced mass, or given); grounded shafts are zero-flow sources;
+** clutches are law-driven R elements on the relative speed of their shafts,
+** brakes on their shaft's speed, one-way clutches the ratchet law of
+** physics.md 3; the input is an effort source (engine torque schedule), or a
+** speed source / a PI speed-governed motor on its rotor (feed-forward table)
+** through an input shaft ("shaft_in"); the output drives a load inertia
+** ("J_out", with its drag "R_out") through the output shaft ("drive"), or with
+** a vehicle the wheels through the final drive and the half-shafts, with
+** rolling, grade and drag loads. Drags are R elements only when positive.
+**
+** The node order is fixed, and with it the state order (bg.h): per gearset
+** its sun shaft(s), its planets, its carrier shaft, its ring shaft (each
+** shaft once, with its drag); the shafts no set reaches; the load inertia;
+** the input; per gearset its meshes and planet bearings; the elements in
+** description order; the output. A one-set transmission names its planets
+** p1/p2, meshes m1.. and bearings pb1/pb2 (more sets: PS1.p1, m_PS1_1,
+** PS1.pb1). For the study's gearbox translated by gb_desc.c this is the
+** graph, names and state order its own builder had (gb_desc.h).
 **
 ** Scheduler: for each shift of the drive, from the gear table (offgoing and
 ** oncoming elements) and a rigid reduced model of the transmission:
@@ -66,18 +79,23 @@ typedef struct tr_model {
     bg_graph *g;
     bg_prog *prog;
     trb_claw claw[TR_MAX_ELEMS];
-    bg_law owc[TR_MAX_ELEMS], load, out_drag;
+    bg_law owc[TR_MAX_ELEMS], load, out_drag, motor;
     bg_law plain[TR_MAX_ELEMS];   /* elements with an explicit capacity_schedule (laws.h clutch) */
-    sl_sig speed;                 /* drive.input = speed: the source's speed */
+    sl_sig speed;                 /* drive.input = speed | motor: the source's (set) speed */
+    sl_sig motor_ff;              /* drive.input = motor: the feed-forward torque */
     sl_sig cap[TR_MAX_ELEMS], torque, load_ramp;  /* torque: the cut factor of the inertia phases */
     sl_sig blip;                  /* N*m added to the engine torque (power-off downshifts) */
     int j_shaft[TR_MAX_SHAFTS], n_shaft_I[TR_MAX_SHAFTS];
     int n_planet_I[TR_MAX_SETS][2];
+    int j_planet[TR_MAX_SETS][2], j_load;  /* planet and load 1-junctions (j_load -1: vehicle) */
     int n_elem[TR_MAX_ELEMS];
     int n_src, n_load, n_kout, n_rout, n_load_I;
+    int n_kin, n_rin, n_motor_I;  /* input shaft spring/damper, motor rotor (-1 if none) */
+    int n_mesh_K[TR_MAX_SETS][4], n_mesh_R[TR_MAX_SETS][4];  /* every mesh's spring, damper */
     int n_R[96], nR;
     int x_load;               /* state index of the load (wheel) momentum */
-    double J_shaft[TR_MAX_SHAFTS], J_planet[TR_MAX_SETS][2], J_load;
+    double J_shaft[TR_MAX_SHAFTS], J_planet[TR_MAX_SETS][2], J_load;  /* scaled */
+    double sd, sk, si;        /* the description's damping, stiffness, inertia scale factors */
     trb_phase ph[TR_MAX_SHIFTS];
     double breaks[256];
     int nbreaks;
