@@ -96,11 +96,6 @@ static int animation(const cli_args *a, const scenario *s, int nok, const char *
 {
     snprintf(note, n, "The animation was not rendered (--no-animation).");
     in->anim_note = note;
-    if (in->s->trans) {
-        snprintf(note, n, "The video animation draws the study's gear set only; section 2 shows "
-                 "a sheet of poses of every gearset of this transmission.");
-        return SL_EXIT_OK;
-    }
     if (a->no_anim) return SL_EXIT_OK;
     char *nl = netrun_netlist_path(s);
     if (nl) { /* the gear-set animation needs the built-in gearbox */
@@ -172,11 +167,13 @@ static void *anim_thread(void *arg)
     return NULL;
 }
 
-/* A transmission: the schematic, a sheet of poses of every gearset (first
-** successful case) and the section's HTML into *html. Drawing failures are
-** warnings: the tables still go into the report. */
+/* A transmission: the schematic, the section's HTML into *html, and -- only
+** when no video was rendered (--no-animation, no GL) -- a sheet of poses of
+** every gearset (first successful case); with a video its contact sheet and
+** poster show the same and the sheet is not drawn (a stale one is removed).
+** Drawing failures are warnings: the tables still go into the report. */
 static void transmission(const cli_args *a, const scenario *s, const run_case_result *res,
-                         const char *out, sl_buf *html)
+                         const char *out, int have_video, sl_buf *html)
 {
     sl_err e = {0};
     const char *img = NULL;
@@ -187,7 +184,13 @@ static void transmission(const cli_args *a, const scenario *s, const run_case_re
         else if (e.msg[0] && !a->quiet)
             fprintf(stderr, "shiftlab: warning: %s\n", e.msg);
         free(sp);
-        for (int c = 0; c < s->ncases; c++) {
+        if (have_video) {
+            char *pp = sl_aprintf("%s/transmission/poses.png", out);
+            sl_err re = {0};
+            sl_remove_output(pp, &re);
+            free(pp);
+        }
+        for (int c = 0; c < s->ncases && !have_video; c++) {
             if (!res[c].ok) continue;
             char *tp = rd_trajectory_path(out, s->cases[c].id);
             char *pp = sl_aprintf("%s/transmission/poses.png", out);
@@ -372,7 +375,7 @@ int cli_report(cli_args *a)
     ref_result rr;
     memset(&cr, 0, sizeof cr);
     memset(&rr, 0, sizeof rr);
-    /* the animation beside the figures, the baseline and the transmission */
+    /* the animation beside the figures and the baseline comparison */
     anim_job aj = {a, s, nok, out, &in, note, sizeof note, SL_EXIT_OK, 0};
     pthread_t ath;
     int threaded = pthread_create(&ath, NULL, anim_thread, &aj) == 0;
@@ -382,12 +385,13 @@ int cli_report(cli_args *a)
     double t_fig = sl_wall_time() - t_fig0;
     if (code == SL_EXIT_OK) code = baseline(a, out, &bhtml, &base_diff, &cr, &rr, &in);
     in.baseline_html = bhtml.data;
-    if (code == SL_EXIT_OK && s->trans) {
-        transmission(a, s, res, out, &thtml);
-        in.trans_html = thtml.data;
-    }
     if (threaded) pthread_join(ath, NULL);
     if (code == SL_EXIT_OK) code = aj.code;
+    /* after the animation: its pose sheet is drawn only when no video was */
+    if (code == SL_EXIT_OK && s->trans) {
+        transmission(a, s, res, out, in.anim_webp || in.anim_mp4, &thtml);
+        in.trans_html = thtml.data;
+    }
     double t_views = sl_wall_time(), cpu_views = sl_cpu_time();
     if (code == SL_EXIT_OK) {
         /* one content tree for index.html, report.png, report.pdf and JUnit */
