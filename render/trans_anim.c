@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "csv.h"
+#include "rundir.h"
 #include "scenario.h"
 #include "scene.h"
 #include "trans.h"
@@ -168,7 +169,7 @@ tranim *tranim_load(const char *case_ini, const char *traj, sl_err *e)
         goto fail;
     }
     a->t = a->s->trans;
-    if (sl_table_read(traj, &a->T, e) != 0) goto fail;
+    if (rd_table_read(traj, &a->T, e) != 0) goto fail;
     a->n = a->T.nrows;
     if (a->n < 2) {
         sl_seterr(e, SL_EXIT_INPUT, "%s: %zu sample(s); the animation needs at least 2", traj,
