@@ -78,25 +78,6 @@ static void need_poppler(void)
         fail_msg("pdftotext/pdfinfo not installed: apt-get install poppler-utils");
 }
 
-/* Output of a shell command (heap; caller frees). */
-static char *cmd_out(const char *fmt, ...)
-{
-    char cmd[1024];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(cmd, sizeof cmd, fmt, ap);
-    va_end(ap);
-    FILE *p = popen(cmd, "r");
-    assert_non_null(p);
-    sl_buf b = {0};
-    char buf[4096];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0) sl_buf_put(&b, buf, n);
-    pclose(p);
-    sl_buf_put(&b, "", 1);
-    return b.data;
-}
-
 /* Collapses runs of white space to one blank (pdftotext breaks lines). */
 static void squash(char *s)
 {
@@ -125,7 +106,7 @@ static void nospace(char *s)
 
 static int pdf_pages(void)
 {
-    char *info = cmd_out("pdfinfo %s/rep/report.pdf", dir);
+    char *info = tu_out("pdfinfo %s/rep/report.pdf", dir);
     const char *p = strstr(info, "Pages:");
     int n = p ? atoi(p + 6) : -1;
     free(info);
@@ -136,7 +117,7 @@ static void test_pages_and_contents(void **st)
 {
     (void)st;
     need_poppler();
-    char *log = cmd_out("cat %s/log.txt", dir);
+    char *log = tu_out("cat %s/log.txt", dir);
     const char *p = strstr(log, "report.pdf: ");
     assert_non_null(p);
     int said = atoi(p + strlen("report.pdf: "));
@@ -146,7 +127,7 @@ static void test_pages_and_contents(void **st)
     assert_int_equal(n, said);
     assert_true(n >= 8); /* title, verdicts, study, figures, cases, gear, modal, solver */
     /* every contents line "TITLE ... PAGE" of page 1: TITLE is on page PAGE */
-    char *toc = cmd_out("pdftotext -layout -f 1 -l 1 %s/rep/report.pdf -", dir);
+    char *toc = tu_out("pdftotext -layout -f 1 -l 1 %s/rep/report.pdf -", dir);
     const char *want[] = {"1. Verdicts", "2. Comparison with the study", "3. Figures",
                           "fig01: Output speed of three shifts", "fig02: Clutch torque and slip",
                           "4. Cases", "5. Gear data and model", "6. Modal analysis",
@@ -162,14 +143,14 @@ static void test_pages_and_contents(void **st)
         int pg = atoi(q);
         assert_true(pg >= last && pg <= n);
         last = pg;
-        char *page = cmd_out("pdftotext -f %d -l %d %s/rep/report.pdf -", pg, pg, dir);
+        char *page = tu_out("pdftotext -f %d -l %d %s/rep/report.pdf -", pg, pg, dir);
         if (!strstr(page, want[i])) fail_msg("'%s' is not on page %d", want[i], pg);
         free(page);
         print_message("contents: %-36s page %d\n", want[i], pg);
     }
     free(toc);
     /* page numbers in the footer */
-    char *lastp = cmd_out("pdftotext -f %d -l %d %s/rep/report.pdf -", n, n, dir);
+    char *lastp = tu_out("pdftotext -f %d -l %d %s/rep/report.pdf -", n, n, dir);
     char pn[64];
     snprintf(pn, sizeof pn, "page %d of %d", n, n);
     assert_non_null(strstr(lastp, pn));
@@ -180,7 +161,7 @@ static void test_text(void **st)
 {
     (void)st;
     need_poppler();
-    char *t = cmd_out("pdftotext %s/rep/report.pdf -", dir);
+    char *t = tu_out("pdftotext %s/rep/report.pdf -", dir);
     squash(t);
     const char *want[] = {
         "Upshift review for the PDF test",
@@ -204,12 +185,12 @@ static void test_text(void **st)
     for (const char *p = t; (p = strstr(p, "FAIL")); p += 4) fails++;
     assert_true(fails >= 4); /* summary row + three checks */
     free(t);
-    char *fonts = cmd_out("pdffonts %s/rep/report.pdf", dir);
+    char *fonts = tu_out("pdffonts %s/rep/report.pdf", dir);
     assert_non_null(strstr(fonts, "DejaVuSans"));
     assert_non_null(strstr(fonts, "DejaVuSansMono"));
     free(fonts);
     /* metadata */
-    char *info = cmd_out("pdfinfo %s/rep/report.pdf", dir);
+    char *info = tu_out("pdfinfo %s/rep/report.pdf", dir);
     assert_non_null(strstr(info, "Upshift review for the PDF test"));
     assert_non_null(strstr(info, "2023")); /* SOURCE_DATE_EPOCH = 1700000000: 2023-11-14 */
     free(info);
@@ -220,7 +201,7 @@ static void test_vector_and_outline(void **st)
     (void)st;
     need_poppler();
     /* the figures are vector: no raster image anywhere in the document */
-    char *im = cmd_out("pdfimages -list %s/rep/report.pdf | tail -n +3 | wc -l", dir);
+    char *im = tu_out("pdfimages -list %s/rep/report.pdf | tail -n +3 | wc -l", dir);
     assert_int_equal(atoi(im), 0);
     free(im);
     sl_err e = {0};
@@ -324,7 +305,7 @@ static void test_trans_scorecard(void **st)
     }
     /* pdftotext keeps the cells in row order but not every narrow space:
     ** compare without white space */
-    char *t = cmd_out("pdftotext %s/kd/report.pdf -", dir);
+    char *t = tu_out("pdftotext %s/kd/report.pdf -", dir);
     nospace(t);
     const char *sec = strstr(t, "2.Transmission:shiftscorecardOnerowpershift");
     if (!sec) fail_msg("no scorecard section in: %.600s", t);
@@ -366,7 +347,7 @@ static void test_trans_scorecard(void **st)
     json_free(&j);
     free(t);
     /* the contents line names the section */
-    char *toc = cmd_out("pdftotext -layout -f 1 -l 1 %s/kd/report.pdf -", dir);
+    char *toc = tu_out("pdftotext -layout -f 1 -l 1 %s/kd/report.pdf -", dir);
     assert_non_null(strstr(toc, "2. Transmission: shift scorecard"));
     assert_null(strstr(toc, "Comparison with the study"));
     free(toc);

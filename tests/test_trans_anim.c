@@ -51,43 +51,6 @@
 static char g_dir[256];
 static anim_stats g_st;
 
-/* The standard output of a shell command (printf format), NUL-terminated. */
-__attribute__((format(printf, 1, 2))) static char *sh_out(const char *fmt, ...)
-{
-    char cmd[4096];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(cmd, sizeof cmd, fmt, ap);
-    va_end(ap);
-    FILE *p = popen(cmd, "r");
-    assert_non_null(p);
-    sl_buf b = {0};
-    char chunk[4096];
-    size_t n;
-    while ((n = fread(chunk, 1, sizeof chunk, p)) > 0) sl_buf_put(&b, chunk, n);
-    pclose(p);
-    sl_buf_put(&b, "", 1);
-    return b.data;
-}
-
-static const char *probe_val(const char *text, const char *key)
-{
-    static char v[128];
-    char pat[64];
-    snprintf(pat, sizeof pat, "\n%s=", key);
-    const char *p = strstr(text, pat);
-    v[0] = 0;
-    if (!p) return v;
-    p += strlen(pat);
-    size_t i = 0;
-    while (p[i] && p[i] != '\n' && i + 1 < sizeof v) {
-        v[i] = p[i];
-        i++;
-    }
-    v[i] = 0;
-    return v;
-}
-
 static int have_ffmpeg(void)
 {
     if (tu_sh("command -v ffprobe >/dev/null 2>&1 && command -v ffmpeg >/dev/null 2>&1") == 0)
@@ -133,15 +96,15 @@ static void test_probe(void **state)
     assert_int_equal(g_st.title_frames, TITLE_FRAMES);
     char mp4[600];
     snprintf(mp4, sizeof mp4, "%s/animation/gearset.mp4", g_dir);
-    char *out = sh_out("ffprobe -v error -select_streams v:0 -count_frames -show_streams '%s'",
+    char *out = tu_out("ffprobe -v error -select_streams v:0 -count_frames -show_streams '%s'",
                        mp4);
-    assert_string_equal(probe_val(out, "codec_name"), "h264");
-    assert_string_equal(probe_val(out, "pix_fmt"), "yuv420p");
-    assert_string_equal(probe_val(out, "width"), "640");
-    assert_string_equal(probe_val(out, "height"), "360");
-    assert_string_equal(probe_val(out, "r_frame_rate"), "20/1");
-    int nf = atoi(probe_val(out, "nb_read_frames"));
-    double dur = atof(probe_val(out, "duration"));
+    assert_string_equal(tu_probe_val(out, "codec_name"), "h264");
+    assert_string_equal(tu_probe_val(out, "pix_fmt"), "yuv420p");
+    assert_string_equal(tu_probe_val(out, "width"), "640");
+    assert_string_equal(tu_probe_val(out, "height"), "360");
+    assert_string_equal(tu_probe_val(out, "r_frame_rate"), "20/1");
+    int nf = atoi(tu_probe_val(out, "nb_read_frames"));
+    double dur = atof(tu_probe_val(out, "duration"));
     free(out);
     assert_int_equal(nf, 65 + TITLE_FRAMES);
     if (!(fabs(nf - dur * FPS) <= 1))
@@ -152,7 +115,7 @@ static void test_chapters(void **state)
 {
     (void)state;
     have_ffmpeg();
-    char *out = sh_out("ffprobe -v error -show_chapters -of compact=p=0:nk=0 "
+    char *out = tu_out("ffprobe -v error -show_chapters -of compact=p=0:nk=0 "
                        "'%s/animation/gearset.mp4'", g_dir);
     double st[8];
     char ti[8][32];
@@ -430,7 +393,7 @@ static void test_report(void **state)
 static void test_bad_signal(void **state)
 {
     (void)state;
-    char *out = sh_out("cd %s && echo '[animation]' >> scenario.ini && "
+    char *out = tu_out("cd %s && echo '[animation]' >> scenario.ini && "
                        "echo 'signal = output_rad_sx' >> scenario.ini && %s animate . 2>&1; "
                        "echo rc=$?", g_dir, tu_tool());
     if (!strstr(out, "animation.signal: no column output_rad_sx in the trajectory (did you "
@@ -438,7 +401,7 @@ static void test_bad_signal(void **state)
         fail_msg("unexpected: %s", out);
     if (!strstr(out, "scenario.ini:")) fail_msg("no file:line: %s", out);
     free(out);
-    out = sh_out("%s check scenarios/baseline.ini --set animation.signal=output_rad_s 2>&1; "
+    out = tu_out("%s check scenarios/baseline.ini --set animation.signal=output_rad_s 2>&1; "
                  "echo rc=$?", tu_tool());
     if (!strstr(out, "animation.signal: the study's gear-set animation plots the output speed") ||
         !strstr(out, "rc=2"))
@@ -451,11 +414,11 @@ static void test_bad_signal(void **state)
 static void test_keys_documented(void **state)
 {
     (void)state;
-    char *err = sh_out("%s check scenarios/baseline.ini --set animation.zzzzzzzzzzzz=1 2>&1",
+    char *err = tu_out("%s check scenarios/baseline.ini --set animation.zzzzzzzzzzzz=1 2>&1",
                        tu_tool());
     const char *k = strstr(err, "(known: ");
     if (!k) fail_msg("no key list in: %s", err);
-    char *keys = sh_out("%s check --keys", tu_tool());
+    char *keys = tu_out("%s check --keys", tu_tool());
     char list[1024];
     snprintf(list, sizeof list, "%s", k + 8);
     char *close = strchr(list, ')');
@@ -471,7 +434,7 @@ static void test_keys_documented(void **state)
     assert_non_null(strstr(keys, "animation signal "));
     free(keys);
     free(err);
-    err = sh_out("%s check scenarios/transmissions/zf8hp.ini --set animation.signl=x 2>&1",
+    err = tu_out("%s check scenarios/transmissions/zf8hp.ini --set animation.signl=x 2>&1",
                  tu_tool());
     if (!strstr(err, "did you mean animation.signal?")) fail_msg("no hint: %s", err);
     free(err);

@@ -97,44 +97,6 @@ static char *make_run(const char *anim_section, const char *metrics)
     return dir;
 }
 
-/* The standard output of a shell command (printf format), NUL-terminated. */
-__attribute__((format(printf, 1, 2))) static char *sh_out(const char *fmt, ...)
-{
-    char cmd[4096];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(cmd, sizeof cmd, fmt, ap);
-    va_end(ap);
-    FILE *p = popen(cmd, "r");
-    assert_non_null(p);
-    sl_buf b = {0};
-    char chunk[4096];
-    size_t n;
-    while ((n = fread(chunk, 1, sizeof chunk, p)) > 0) sl_buf_put(&b, chunk, n);
-    pclose(p);
-    sl_buf_put(&b, "", 1);
-    return b.data;
-}
-
-/* Value of "key=" in ffprobe's default output, or "" (static buffer). */
-static const char *probe_val(const char *text, const char *key)
-{
-    static char v[256];
-    char pat[80];
-    snprintf(pat, sizeof pat, "\n%s=", key);
-    const char *p = strstr(text, pat);
-    v[0] = 0;
-    if (!p) return v;
-    p += strlen(pat);
-    size_t i = 0;
-    while (p[i] && p[i] != '\n' && i + 1 < sizeof v) {
-        v[i] = p[i];
-        i++;
-    }
-    v[i] = 0;
-    return v;
-}
-
 /* ffprobe and ffmpeg are a `test` package (scripts/packages.txt): without them
 ** the suite fails, naming the package, instead of skipping. */
 static int have_ffmpeg(void)
@@ -178,7 +140,7 @@ static void box_offsets(const char *path, const char *a, long *oa, const char *b
 /* Chapter starts (s) and titles from ffprobe; returns the count. */
 static int chapters(const char *mp4, double *start, char titles[][32], int max)
 {
-    char *out = sh_out("ffprobe -v error -show_chapters -of compact=p=0:nk=0 '%s'", mp4);
+    char *out = tu_out("ffprobe -v error -show_chapters -of compact=p=0:nk=0 '%s'", mp4);
     int n = 0;
     for (const char *p = out; (p = strstr(p, "start_time=")) && n < max; n++) {
         start[n] = atof(p + 11);
@@ -242,16 +204,16 @@ static void test_mp4_probe(void **state)
     char mp4[600];
     snprintf(mp4, sizeof mp4, "%s/animation/gearset.mp4", g_dir);
     assert_int_equal(file_size(mp4), (long)g_st.mp4_bytes);
-    char *out = sh_out("ffprobe -v error -select_streams v:0 -count_packets -show_streams '%s'",
+    char *out = tu_out("ffprobe -v error -select_streams v:0 -count_packets -show_streams '%s'",
                        mp4);
-    assert_string_equal(probe_val(out, "codec_name"), "h264");
-    assert_string_equal(probe_val(out, "pix_fmt"), "yuv420p");
-    assert_string_equal(probe_val(out, "width"), "640");
-    assert_string_equal(probe_val(out, "height"), "360");
-    assert_string_equal(probe_val(out, "r_frame_rate"), "10/1");
-    assert_string_equal(probe_val(out, "avg_frame_rate"), "10/1");
-    assert_int_equal(atoi(probe_val(out, "nb_read_packets")), 111);
-    double dur = atof(probe_val(out, "duration"));
+    assert_string_equal(tu_probe_val(out, "codec_name"), "h264");
+    assert_string_equal(tu_probe_val(out, "pix_fmt"), "yuv420p");
+    assert_string_equal(tu_probe_val(out, "width"), "640");
+    assert_string_equal(tu_probe_val(out, "height"), "360");
+    assert_string_equal(tu_probe_val(out, "r_frame_rate"), "10/1");
+    assert_string_equal(tu_probe_val(out, "avg_frame_rate"), "10/1");
+    assert_int_equal(atoi(tu_probe_val(out, "nb_read_packets")), 111);
+    double dur = atof(tu_probe_val(out, "duration"));
     if (!(fabs(dur - 111 / 10.0) <= 1 / 10.0))
         fail_msg("duration %g s, want %g s within one frame", dur, 111 / 10.0);
     free(out);
@@ -348,12 +310,12 @@ static void test_gif(void **state)
     long sz = file_size(gif);
     assert_true(sz > 0 && sz <= 8L * 1048576);
     assert_int_equal(sz, (long)g_st.gif_bytes);
-    char *out = sh_out("ffprobe -v error -count_frames -show_streams '%s'", gif);
-    assert_string_equal(probe_val(out, "codec_name"), "gif");
-    assert_int_equal(atoi(probe_val(out, "width")), g_st.gif_width);
-    assert_int_equal(atoi(probe_val(out, "height")), g_st.gif_height);
+    char *out = tu_out("ffprobe -v error -count_frames -show_streams '%s'", gif);
+    assert_string_equal(tu_probe_val(out, "codec_name"), "gif");
+    assert_int_equal(atoi(tu_probe_val(out, "width")), g_st.gif_width);
+    assert_int_equal(atoi(tu_probe_val(out, "height")), g_st.gif_height);
     assert_true(g_st.gif_width <= 640 && g_st.gif_width >= 16);
-    int nf = atoi(probe_val(out, "nb_read_frames"));
+    int nf = atoi(tu_probe_val(out, "nb_read_frames"));
     /* 101 frames at 10 fps shown at the GIF rate (<= 10 fps) */
     assert_true(nf >= 2 && nf <= 101);
     free(out);
@@ -500,26 +462,26 @@ static void test_odd_size_rounds(void **state)
     assert_int_equal(st.width, 162);
     assert_int_equal(st.height, 92);
     assert_non_null(strstr(st.size_note, "animation.size: 161x91 rounded to 162x92"));
-    char *out = sh_out("ffprobe -v error -select_streams v:0 -show_streams "
+    char *out = tu_out("ffprobe -v error -select_streams v:0 -show_streams "
                        "'%s/animation/gearset.mp4'", dir);
-    assert_string_equal(probe_val(out, "width"), "162");
-    assert_string_equal(probe_val(out, "height"), "92");
+    assert_string_equal(tu_probe_val(out, "width"), "162");
+    assert_string_equal(tu_probe_val(out, "height"), "92");
     free(out);
     /* --size overrides the scenario through the command line and says so */
     int rc = tu_sh("%s animate '%s' --size 321x181 2>'%s/err.txt'", tu_tool(), dir, dir);
     assert_int_equal(rc, 0);
-    out = sh_out("cat '%s/err.txt'", dir);
+    out = tu_out("cat '%s/err.txt'", dir);
     assert_non_null(strstr(out, "--size: 321x181 rounded to 322x182"));
     free(out);
-    out = sh_out("ffprobe -v error -select_streams v:0 -show_streams "
+    out = tu_out("ffprobe -v error -select_streams v:0 -show_streams "
                  "'%s/animation/gearset.mp4'", dir);
-    assert_string_equal(probe_val(out, "width"), "322");
-    assert_string_equal(probe_val(out, "height"), "182");
+    assert_string_equal(tu_probe_val(out, "width"), "322");
+    assert_string_equal(tu_probe_val(out, "height"), "182");
     free(out);
     /* bad --size and a missing encoder: exit 2 with the message */
     rc = tu_sh("%s animate '%s' --size 12x12 --quiet 2>'%s/err.txt'", tu_tool(), dir, dir);
     assert_int_equal(rc, 2);
-    out = sh_out("cat '%s/err.txt'", dir);
+    out = tu_out("cat '%s/err.txt'", dir);
     assert_non_null(strstr(out, "--size: '12x12' must be WxH within"));
     free(out);
     char p[600];
@@ -530,7 +492,7 @@ static void test_odd_size_rounds(void **state)
     fclose(f);
     rc = tu_sh("%s animate '%s' --quiet 2>'%s/err.txt'", tu_tool(), dir, dir);
     assert_int_equal(rc, 2);
-    out = sh_out("cat '%s/err.txt'", dir);
+    out = tu_out("cat '%s/err.txt'", dir);
     assert_non_null(strstr(out, "animation.video: mp4 needs the H.264 encoder 'nonexistent264'"));
     assert_non_null(strstr(out, "libx264-164"));
     free(out);
