@@ -375,14 +375,20 @@ int cli_report(cli_args *a)
     ref_result rr;
     memset(&cr, 0, sizeof cr);
     memset(&rr, 0, sizeof rr);
-    /* the animation beside the figures and the baseline comparison */
-    anim_job aj = {a, s, nok, out, &in, note, sizeof note, SL_EXIT_OK, 0};
-    pthread_t ath;
-    int threaded = pthread_create(&ath, NULL, anim_thread, &aj) == 0;
-    if (!threaded) anim_thread(&aj);
+    /* the figures first: their workers are forked processes, and a process
+    ** must not fork while another of its threads may hold a lock (malloc's,
+    ** fontconfig's: the child would wait for it forever); then the
+    ** animation on its own thread beside the baseline comparison */
     double t_fig0 = sl_wall_time();
     code = figures(a, s, out, &in);
     double t_fig = sl_wall_time() - t_fig0;
+    anim_job aj = {a, s, nok, out, &in, note, sizeof note, SL_EXIT_OK, 0};
+    pthread_t ath;
+    int threaded = 0;
+    if (code == SL_EXIT_OK) {
+        threaded = pthread_create(&ath, NULL, anim_thread, &aj) == 0;
+        if (!threaded) anim_thread(&aj);
+    }
     if (code == SL_EXIT_OK) code = baseline(a, out, &bhtml, &base_diff, &cr, &rr, &in);
     in.baseline_html = bhtml.data;
     if (threaded) pthread_join(ath, NULL);
@@ -414,8 +420,8 @@ int cli_report(cli_args *a)
                 double t_end = sl_wall_time();
                 double cpu_end = sl_cpu_time();
                 fprintf(stderr, "shiftlab: report phases, wall (CPU): run %.2f s (%.2f), "
-                        "figures %.2f s and animation %.2f s side by side %.2f s (%.2f), page "
-                        "and outputs %.2f s (%.2f); %.2f s in all (%.2f)\n", t_run - t_start,
+                        "figures %.2f s, then animation %.2f s beside the baseline: %.2f s "
+                        "(%.2f), page and outputs %.2f s (%.2f); %.2f s in all (%.2f)\n", t_run - t_start,
                         cpu_run - cpu_start, t_fig, aj.wall_s, t_views - t_run,
                         cpu_views - cpu_run, t_end - t_views, cpu_end - cpu_views,
                         t_end - t_start, cpu_end - cpu_start);
