@@ -124,6 +124,13 @@ struct bg_prog {
     int nfops;
     struct fblock *blk;
     int nblk;
+    /* output probes (bg_set_probes): the ops they depend on, and where
+    ** each one reads: out[i] = pr_sg[i] * vs[pr_slot[i]] */
+    struct fop *pfops;
+    struct fblock *pblk;
+    int npblk, npr;
+    int *pr_kind, *pr_id, *pr_slot;
+    double *pr_sg;
     int *fsrc;        /* F_LIN terms: slots and coefficients */
     double *fc;
     int *xd_slot;     /* xdot[i] = xd_sg[i] * vs[xd_slot[i]] for momenta, displacements */
@@ -562,6 +569,10 @@ void bg_prog_free(bg_prog **pp)
     free(p->vsg);
     free(p->fops);
     free(p->blk);
+    free(p->pfops);
+    free(p->pblk);
+    free(p->pr_kind);
+    free(p->pr_sg);
     free(p->fsrc);
     free(p->fc);
     free(p->xd_slot);
@@ -1216,14 +1227,17 @@ typedef struct fblock {
     int type, start, n;
 } fblock;
 
-static void run_fast(bg_prog *p, double t, const double *x, double *xdot)
+/* Runs the blocks blk[0..nblk) of fops at (t, x); law states' derivatives
+** go to xdot. */
+static void run_blocks(bg_prog *p, const fop *fops, const fblock *blk, int nblk, double t,
+                       const double *x, double *xdot)
 {
     double *vs = p->vs;
     const bg_graph *g = p->g;
     memcpy(vs + p->XS, x, sizeof(double) * (size_t)p->nx);
-    for (int b = 0; b < p->nblk; b++) {
-        const fop *o = p->fops + p->blk[b].start, *end = o + p->blk[b].n;
-        switch (p->blk[b].type) {
+    for (int b = 0; b < nblk; b++) {
+        const fop *o = fops + blk[b].start, *end = o + blk[b].n;
+        switch (blk[b].type) {
         case F_CONST:
             for (; o < end; o++) vs[o->dst] = o->c;
             break;
@@ -1281,6 +1295,11 @@ static void run_fast(bg_prog *p, double t, const double *x, double *xdot)
         default: break;
         }
     }
+}
+
+static void run_fast(bg_prog *p, double t, const double *x, double *xdot)
+{
+    run_blocks(p, p->fops, p->blk, p->nblk, t, x, xdot);
 }
 
 /* The typed op of op q with its operands resolved to slots, or 0 when q
@@ -1630,6 +1649,94 @@ void bg_eval_all(bg_prog *p, double t, const double *x)
         }
         run_fast(p, t, x, p->xd);
     }
+}
+
+/* ---- output probes -------------------------------------------------------
+** An output row reads a few flows, efforts and state derivatives at an
+** interpolated point. bg_set_probes keeps the ops those depend on (walking the
+** program backwards from the slots the probes read) in the program's order,
+** regrouped into blocks of one type: every kept op computes what it computes
+** in the whole program from the same operands, so each probe is bit-identical
+** to the accessor after bg_eval_all. With eliminated inertias (their efforts
+** need the accelerations: bg_eval_all's second pass) the whole program runs. */
+void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id)
+{
+    free(p->pfops);
+    free(p->pblk);
+    free(p->pr_kind);
+    free(p->pr_sg);
+    p->npr = n;
+    p->pr_kind = sl_malloc(sizeof(int) * (size_t)(3 * n + 1));
+    p->pr_id = p->pr_kind + n;
+    p->pr_slot = p->pr_id + n;
+    p->pr_sg = sl_calloc((size_t)n + 1, sizeof(double));
+    unsigned char *need = sl_calloc((size_t)p->nvs, 1);
+    for (int i = 0; i < n; i++) {
+        int k = kind[i], d = id[i], slot = p->ZS;
+        double sg = 0;
+        if (k == BG_PROBE_FLOW) {
+            slot = p->nf_slot[d];
+            sg = p->nf_sg[d];
+        } else if (k == BG_PROBE_EFFORT) {
+            slot = p->ne_slot[d];
+            sg = p->ne_sg[d];
+        } else if (d >= 0 && d < p->nI + p->nC) {
+            slot = p->xd_slot[d];
+            sg = p->xd_sg[d];
+        }
+        p->pr_kind[i] = k;
+        p->pr_id[i] = d;
+        p->pr_slot[i] = slot;
+        p->pr_sg[i] = sg;
+        need[slot] = 1;
+    }
+    unsigned char *keep = sl_calloc((size_t)p->nfops + 1, 1);
+    for (int j = p->nfops - 1; j >= 0; j--) {
+        const fop *o = &p->fops[j];
+        if (!need[o->dst]) continue;
+        keep[j] = 1;
+        const int *src;
+        int one, ns = fast_operands(p, o, &src, &one);
+        for (int k = 0; k < ns; k++) need[src[k]] = 1;
+    }
+    p->pfops = sl_calloc((size_t)p->nfops + 1, sizeof(fop));
+    p->pblk = sl_calloc((size_t)p->nblk + 1, sizeof(fblock));
+    p->npblk = 0;
+    int m = 0;
+    for (int b = 0; b < p->nblk; b++) {
+        const fblock *B = &p->blk[b];
+        int start = m;
+        for (int j = B->start; j < B->start + B->n; j++)
+            if (keep[j]) p->pfops[m++] = p->fops[j];
+        if (m == start) continue;
+        fblock *P = p->npblk ? &p->pblk[p->npblk - 1] : NULL;
+        if (P && P->type == B->type) {
+            P->n += m - start;
+        } else {
+            P = &p->pblk[p->npblk++];
+            P->type = B->type;
+            P->start = start;
+            P->n = m - start;
+        }
+    }
+    free(keep);
+    free(need);
+}
+
+void bg_probe_eval(bg_prog *p, double t, const double *x, double *out)
+{
+    const double *vs = p->vs;
+    if (p->nD > 0 || cache_hit(p, t, x)) {
+        bg_eval_all(p, t, x);
+        for (int i = 0; i < p->npr; i++)
+            out[i] = p->pr_kind[i] == BG_PROBE_XDOT
+                         ? (p->pr_id[i] >= 0 && p->pr_id[i] < p->nx ? p->xd[p->pr_id[i]] : 0)
+                         : p->pr_sg[i] * vs[p->pr_slot[i]];
+        return;
+    }
+    run_blocks(p, p->pfops, p->pblk, p->npblk, t, x, p->xd);
+    p->cache_ok = 0; /* the slots are partly this point's now */
+    for (int i = 0; i < p->npr; i++) out[i] = p->pr_sg[i] * vs[p->pr_slot[i]];
 }
 
 void bg_invalidate(bg_prog *p) { p->cache_ok = 0; }

@@ -156,6 +156,18 @@ double bg_node_power(const bg_prog *p, int node);
 ** not included: their power shows in their element's power. */
 double bg_stored_energy(bg_prog *p, const double *x);
 
+/* Output probes: the flows and efforts of nodes (as bg_node_flow and
+** bg_node_effort give them) and state derivatives (bg_last_xdot, for the
+** momenta and displacements) that an output row reads. bg_set_probes sets
+** them (kind[i] one of BG_PROBE_*, id[i] a node or a state index; replaces
+** earlier probes); bg_probe_eval fills out[0..n) at (t, x) with the values
+** bg_eval_all would give, bit for bit, running only the part of the program
+** they depend on. Afterwards the other accessors are not valid (call
+** bg_eval_all for them). */
+enum { BG_PROBE_FLOW, BG_PROBE_EFFORT, BG_PROBE_XDOT };
+void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id);
+void bg_probe_eval(bg_prog *p, double t, const double *x, double *out);
+
 /* Causality report: for each storage, "integral", "derivative (folded into X)".
 ** Appends human-readable text to out. */
 void bg_describe(const bg_prog *p, sl_buf *out);

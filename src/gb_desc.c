@@ -232,32 +232,55 @@ void gb_model_free(gb_model *M)
     M->t = NULL;
 }
 
+/* The quantities a row reads (bg_set_probes), in this order. */
+enum { PR_CAR, PR_SUN, PR_P1, PR_P2, PR_RING, PR_OUT, PR_SRC_F, PR_SRC_E, PR_CL_E, PR_OWC_E,
+       PR_CL_F, PR_KOUT, PR_ROUT, PR_M, PR_RM = PR_M + 3, PR_XOUT = PR_RM + 3, PR_N };
+
+static void set_probes(gb_model *M)
+{
+    int kind[PR_N], id[PR_N];
+    const int F = BG_PROBE_FLOW, E = BG_PROBE_EFFORT;
+    const int node[PR_XOUT] = {M->n_car, M->n_sun, M->n_p1, M->n_p2, M->n_ring, M->n_out,
+                               M->n_src, M->n_src, M->n_clutch, M->n_owc, M->n_clutch,
+                               M->n_kout, M->n_rout, M->n_m[0], M->n_m[1], M->n_m[2],
+                               M->n_rm[0], M->n_rm[1], M->n_rm[2]};
+    for (int i = 0; i < PR_XOUT; i++) {
+        id[i] = node[i];
+        kind[i] = (i <= PR_SRC_F || i == PR_CL_F) ? F : E;
+    }
+    kind[PR_XOUT] = BG_PROBE_XDOT;
+    id[PR_XOUT] = M->x_out;
+    bg_set_probes(M->prog, M->x_out >= 0 ? PR_N : PR_XOUT, kind, id);
+    M->probes_set = 1;
+}
+
 void gb_model_sample(gb_model *M, double t, const double *x, double *row)
 {
     bg_prog *p = M->prog;
-    bg_eval_all(p, t, x);
-    double wc = bg_node_flow(p, M->n_car);
+    double v[PR_N];
+    if (!M->probes_set) set_probes(M);
+    bg_probe_eval(p, t, x, v);
+    double wc = v[PR_CAR];
     row[GB_T] = t;
-    row[GB_SUN] = bg_node_flow(p, M->n_sun);
-    row[GB_P1] = bg_node_flow(p, M->n_p1) - wc;
-    row[GB_P2] = bg_node_flow(p, M->n_p2) - wc;
+    row[GB_SUN] = v[PR_SUN];
+    row[GB_P1] = v[PR_P1] - wc;
+    row[GB_P2] = v[PR_P2] - wc;
     row[GB_CAR] = wc;
-    row[GB_RING] = bg_node_flow(p, M->n_ring);
-    row[GB_OUT] = bg_node_flow(p, M->n_out);
+    row[GB_RING] = v[PR_RING];
+    row[GB_OUT] = v[PR_OUT];
     /* the motor's R element sees the rotor speed; the speed source's flow is
     ** taken out of it */
-    row[GB_IN] = (M->t->drive.motor_input ? 1 : -1) * bg_node_flow(p, M->n_src);
-    row[GB_T_IN] = -bg_node_effort(p, M->n_src);
-    row[GB_T_CL] = bg_node_effort(p, M->n_clutch);
-    row[GB_T_OWC] = -bg_node_effort(p, M->n_owc);
-    row[GB_SLIP] = bg_node_flow(p, M->n_clutch);
+    row[GB_IN] = (M->t->drive.motor_input ? 1 : -1) * v[PR_SRC_F];
+    row[GB_T_IN] = -v[PR_SRC_E];
+    row[GB_T_CL] = v[PR_CL_E];
+    row[GB_T_OWC] = -v[PR_OWC_E];
+    row[GB_SLIP] = v[PR_CL_F];
     row[GB_CAP] = sig_value(M->s_cap, t);
     /* output shaft torque: spring + damper on the relative-speed junction */
-    row[GB_T_SHAFT] = bg_node_effort(p, M->n_kout) + bg_node_effort(p, M->n_rout);
-    for (int i = 0; i < 3; i++)
-        row[GB_F1 + i] = bg_node_effort(p, M->n_m[i]) + bg_node_effort(p, M->n_rm[i]);
+    row[GB_T_SHAFT] = v[PR_KOUT] + v[PR_ROUT];
+    for (int i = 0; i < 3; i++) row[GB_F1 + i] = v[PR_M + i] + v[PR_RM + i];
     /* output acceleration: the load momentum derivative over its inertia */
-    row[GB_OUT_ACC] = M->x_out >= 0 ? bg_last_xdot(p)[M->x_out] / M->D.J_o : NAN;
+    row[GB_OUT_ACC] = M->x_out >= 0 ? v[PR_XOUT] / M->D.J_o : NAN;
     row[GB_CL_MODE] = M->clutch->mode;
     row[GB_OWC_MODE] = M->owc->mode;
 }

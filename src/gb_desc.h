@@ -57,6 +57,7 @@ typedef struct gb_model {
     int nR;
     const double *breaks;     /* schedule breakpoints (tm.breaks) */
     int nbreaks;
+    int probes_set;           /* gb_model_sample's probes are set (bg_set_probes) */
 } gb_model;
 
 /* gb_derive, gb_desc, trb_build. m must be zeroed; not movable afterwards. */
