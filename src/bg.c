@@ -124,11 +124,11 @@ struct bg_prog {
     int nfops;
     struct fblock *blk;
     int nblk;
+    struct rprog *run;   /* the program as it runs (rounds of typed loops) */
     /* output probes (bg_set_probes): the ops they depend on, and where
     ** each one reads: out[i] = pr_sg[i] * vs[pr_slot[i]] */
-    struct fop *pfops;
-    struct fblock *pblk;
-    int npblk, npr;
+    struct rprog *prun;
+    int npr;
     int *pr_kind, *pr_id, *pr_slot;
     double *pr_sg;
     int *fsrc;        /* F_LIN terms: slots and coefficients */
@@ -522,6 +522,9 @@ static int mat_inverse(int n, const double *a, double *inv)
     return rc;
 }
 
+struct rprog;
+static void rprog_free(struct rprog **rp);
+
 void bg_prog_free(bg_prog **pp)
 {
     if (!pp || !*pp) return;
@@ -569,8 +572,8 @@ void bg_prog_free(bg_prog **pp)
     free(p->vsg);
     free(p->fops);
     free(p->blk);
-    free(p->pfops);
-    free(p->pblk);
+    rprog_free(&p->run);
+    rprog_free(&p->prun);
     free(p->pr_kind);
     free(p->pr_sg);
     free(p->fsrc);
@@ -1215,91 +1218,193 @@ typedef struct fop {
     double osg;        /* F_LAW: sign of the output */
     int pw;            /* F_TFMOD: modulus power */
     int node, li;      /* F_SRC, F_LAW, F_TFMOD: node; F_LAW: law index */
-    /* F_LIN with n <= LIN_INLINE: the terms again, right-aligned, so that
-    ** one switch falls through them in order */
-    int ts[8];
-    double tc[8];
 } fop;
-
-#define LIN_INLINE 8
 
 typedef struct fblock {
     int type, start, n;
 } fblock;
 
-/* Runs the blocks blk[0..nblk) of fops at (t, x); law states' derivatives
-** go to xdot. */
-static void run_blocks(bg_prog *p, const fop *fops, const fblock *blk, int nblk, double t,
-                       const double *x, double *xdot)
+/* The program as it runs: the typed ops in rounds. A round runs one loop
+** per op type, in the fixed order of the RT_* enum (a type's ops are
+** contiguous, so no op is dispatched: each loop is a direct loop over ops of
+** one shape, and the loops' branches repeat from one evaluation to the next);
+** linear combinations of up to four terms have a loop per term count. An op
+** sits in the first round where its operands' producers came before it (in an
+** earlier round, an earlier loop of the round, or earlier in its own loop).
+** A baseline gearbox RHS is 2 rounds. */
+enum { RT_CONST, RT_SRC, RT_SCALE, RT_DIV, RT_LIN1, RT_LIN2, RT_LIN3, RT_LIN4, RT_LINN, RT_TFMOD,
+       RT_LAW, RT_N };
+
+typedef struct rop {
+    int dst;
+    int s[4];     /* operand slots: LIN terms; s[0] the input of SCALE, DIV, LAW, TFMOD */
+    int n, aux;   /* RT_LINN: n terms at fsrc/fc + aux; RT_LAW: law index; RT_SRC,
+                  ** RT_TFMOD: node (n: TFMOD power) */
+    double c[4];  /* LIN coefficients; c[0] constant, scale, divisor; LAW c[0], c[1]
+                  ** the signs of input and output; TFMOD c[0] the input's sign */
+} rop;
+
+typedef struct rprog {
+    rop *ops;
+    int nops, nr;
+    int *end;     /* end[r * RT_N + k]: end of round r's loop of type k in ops */
+} rprog;
+
+static void rprog_free(rprog **rp)
+{
+    if (!*rp) return;
+    free((*rp)->ops);
+    free((*rp)->end);
+    free(*rp);
+    *rp = NULL;
+}
+
+static int rop_type(const fop *o)
+{
+    switch (o->type) {
+    case F_CONST: return RT_CONST;
+    case F_SCALE: return RT_SCALE;
+    case F_DIV: return RT_DIV;
+    case F_LIN: return o->n <= 4 ? RT_LIN1 + o->n - 1 : RT_LINN;
+    case F_SRC: return RT_SRC;
+    case F_LAW: return RT_LAW;
+    default: return RT_TFMOD;
+    }
+}
+
+static int fast_operands(const bg_prog *p, const fop *o, const int **src, int *one);
+
+/* The ops f[j] with keep[j] (all when keep is NULL), f in an order that
+** respects the data dependencies, as rounds (see above). */
+static rprog *rprog_build(const bg_prog *p, const fop *f, int nf, const unsigned char *keep)
+{
+    int *pos = sl_malloc(sizeof(int) * (size_t)(nf + 1));
+    int *prod = sl_malloc(sizeof(int) * (size_t)p->nvs);
+    for (int sl = 0; sl < p->nvs; sl++) prod[sl] = -1;
+    int nr = 0, nk = 0;
+    for (int j = 0; j < nf; j++) {
+        pos[j] = -1;
+        if (keep && !keep[j]) continue;
+        int ty = rop_type(&f[j]), lo = ty; /* the smallest position of type ty allowed */
+        const int *src;
+        int one, ns = fast_operands(p, &f[j], &src, &one);
+        for (int k = 0; k < ns; k++) {
+            int q = prod[src[k]];
+            if (q < 0) continue;
+            int need = rop_type(&f[q]) == ty ? pos[q] : pos[q] + 1;
+            while (lo < need) lo += RT_N;
+        }
+        pos[j] = lo;
+        prod[f[j].dst] = j;
+        if (lo / RT_N + 1 > nr) nr = lo / RT_N + 1;
+        nk++;
+    }
+    rprog *P = sl_calloc(1, sizeof *P);
+    P->nr = nr;
+    P->nops = nk;
+    P->ops = sl_calloc((size_t)nk + 1, sizeof(rop));
+    P->end = sl_calloc((size_t)(nr * RT_N) + 1, sizeof(int));
+    int m = 0;
+    for (int at = 0; at < nr * RT_N; at++) { /* position by position, in f's order */
+        for (int j = 0; j < nf; j++) {
+            if (pos[j] != at) continue;
+            const fop *o = &f[j];
+            rop *r = &P->ops[m++];
+            r->dst = o->dst;
+            switch (rop_type(o)) {
+            case RT_CONST: r->c[0] = o->c; break;
+            case RT_SRC:
+                r->aux = o->node;
+                r->c[0] = o->c;
+                break;
+            case RT_SCALE:
+            case RT_DIV:
+                r->s[0] = o->a;
+                r->c[0] = o->c;
+                break;
+            case RT_LAW:
+                r->s[0] = o->a;
+                r->aux = o->li;
+                r->c[0] = o->sg;
+                r->c[1] = o->osg;
+                break;
+            case RT_TFMOD:
+                r->s[0] = o->a;
+                r->aux = o->node;
+                r->n = o->pw;
+                r->c[0] = o->sg;
+                break;
+            case RT_LINN:
+                r->n = o->n;
+                r->aux = o->off;
+                break;
+            default: /* RT_LIN1..4 */
+                r->n = o->n;
+                for (int k = 0; k < o->n; k++) {
+                    r->s[k] = p->fsrc[o->off + k];
+                    r->c[k] = p->fc[o->off + k];
+                }
+                break;
+            }
+        }
+        P->end[at] = m;
+    }
+    free(pos);
+    free(prod);
+    return P;
+}
+
+/* Runs P at (t, x); law states' derivatives go to xdot. Every linear
+** combination sums its terms in order from 0 (as the op list does). */
+static void run_prog(bg_prog *p, const rprog *P, double t, const double *x, double *xdot)
 {
     double *vs = p->vs;
     const bg_graph *g = p->g;
     memcpy(vs + p->XS, x, sizeof(double) * (size_t)p->nx);
-    for (int b = 0; b < nblk; b++) {
-        const fop *o = fops + blk[b].start, *end = o + blk[b].n;
-        switch (blk[b].type) {
-        case F_CONST:
-            for (; o < end; o++) vs[o->dst] = o->c;
-            break;
-        case F_SCALE:
-            for (; o < end; o++) vs[o->dst] = o->c * vs[o->a];
-            break;
-        case F_DIV:
-            for (; o < end; o++) vs[o->dst] = vs[o->a] / o->c;
-            break;
-        case F_LIN:
-            for (; o < end; o++) {
-                double val = 0; /* the terms in order */
-                const int *s = o->ts;
-                const double *c = o->tc;
-                switch (o->n) {
-                case 8: val += c[0] * vs[s[0]]; /* fall through */
-                case 7: val += c[1] * vs[s[1]]; /* fall through */
-                case 6: val += c[2] * vs[s[2]]; /* fall through */
-                case 5: val += c[3] * vs[s[3]]; /* fall through */
-                case 4: val += c[4] * vs[s[4]]; /* fall through */
-                case 3: val += c[5] * vs[s[5]]; /* fall through */
-                case 2: val += c[6] * vs[s[6]]; /* fall through */
-                case 1: val += c[7] * vs[s[7]]; break;
-                default:
-                    s = p->fsrc + o->off;
-                    c = p->fc + o->off;
-                    for (int k = 0; k < o->n; k++) val += c[k] * vs[s[k]];
-                    break;
-                }
-                vs[o->dst] = val;
-            }
-            break;
-        case F_SRC:
-            for (; o < end; o++) {
-                const node *n = &g->nodes[o->node];
-                vs[o->dst] = n->has_sig ? n->sig.fn(n->sig.ctx, t, x) : o->c;
-            }
-            break;
-        case F_LAW:
-            for (; o < end; o++) {
-                const bg_law *L = g->nodes[o->node].law;
-                double in = o->sg * vs[o->a];
-                int zi = p->lawz[o->li];
-                p->lawval[o->li] = in;
-                vs[o->dst] = o->osg * L->cls->eval(L, t, in, x + zi, xdot + zi);
-            }
-            break;
-        case F_TFMOD:
-            for (; o < end; o++) {
-                const node *n = &g->nodes[o->node];
-                double m = n->sig.fn(n->sig.ctx, t, x);
-                vs[o->dst] = (o->pw > 0 ? m : 1.0 / m) * (o->sg * vs[o->a]);
-            }
-            break;
-        default: break;
+    const rop *o = P->ops, *E;
+    for (int r = 0; r < P->nr; r++) {
+        const int *e = P->end + r * RT_N;
+        for (E = P->ops + e[RT_CONST]; o < E; o++) vs[o->dst] = o->c[0];
+        for (E = P->ops + e[RT_SRC]; o < E; o++) {
+            const node *n = &g->nodes[o->aux];
+            vs[o->dst] = n->has_sig ? n->sig.fn(n->sig.ctx, t, x) : o->c[0];
+        }
+        for (E = P->ops + e[RT_SCALE]; o < E; o++) vs[o->dst] = o->c[0] * vs[o->s[0]];
+        for (E = P->ops + e[RT_DIV]; o < E; o++) vs[o->dst] = vs[o->s[0]] / o->c[0];
+        for (E = P->ops + e[RT_LIN1]; o < E; o++) vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]];
+        for (E = P->ops + e[RT_LIN2]; o < E; o++)
+            vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]];
+        for (E = P->ops + e[RT_LIN3]; o < E; o++)
+            vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]] +
+                         o->c[2] * vs[o->s[2]];
+        for (E = P->ops + e[RT_LIN4]; o < E; o++)
+            vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]] +
+                         o->c[2] * vs[o->s[2]] + o->c[3] * vs[o->s[3]];
+        for (E = P->ops + e[RT_LINN]; o < E; o++) {
+            const int *s = p->fsrc + o->aux;
+            const double *c = p->fc + o->aux;
+            double val = 0;
+            for (int k = 0; k < o->n; k++) val += c[k] * vs[s[k]];
+            vs[o->dst] = val;
+        }
+        for (E = P->ops + e[RT_TFMOD]; o < E; o++) {
+            const node *n = &g->nodes[o->aux];
+            double m = n->sig.fn(n->sig.ctx, t, x);
+            vs[o->dst] = (o->n > 0 ? m : 1.0 / m) * (o->c[0] * vs[o->s[0]]);
+        }
+        for (E = P->ops + e[RT_LAW]; o < E; o++) {
+            int li = o->aux, zi = p->lawz[li];
+            const bg_law *L = g->nodes[p->lawnode[li]].law;
+            double in = o->c[0] * vs[o->s[0]];
+            p->lawval[li] = in;
+            vs[o->dst] = o->c[1] * L->cls->eval(L, t, in, x + zi, xdot + zi);
         }
     }
 }
 
 static void run_fast(bg_prog *p, double t, const double *x, double *xdot)
 {
-    run_blocks(p, p->fops, p->blk, p->nblk, t, x, xdot);
+    run_prog(p, p->run, t, x, xdot);
 }
 
 /* The typed op of op q with its operands resolved to slots, or 0 when q
@@ -1551,14 +1656,7 @@ static void build_fast(bg_prog *p)
         B->n = nout - B->start;
     }
     p->nfops = nout;
-    for (int j = 0; j < nout; j++) {
-        fop *o = &p->fops[j];
-        if (o->type != F_LIN || o->n > LIN_INLINE) continue;
-        for (int k = 0; k < o->n; k++) {
-            o->ts[LIN_INLINE - o->n + k] = p->fsrc[o->off + k];
-            o->tc[LIN_INLINE - o->n + k] = p->fc[o->off + k];
-        }
-    }
+    p->run = rprog_build(p, p->fops, p->nfops, NULL);
     free(batch);
     free(done);
     free(efrom);
@@ -1661,8 +1759,6 @@ void bg_eval_all(bg_prog *p, double t, const double *x)
 ** need the accelerations: bg_eval_all's second pass) the whole program runs. */
 void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id)
 {
-    free(p->pfops);
-    free(p->pblk);
     free(p->pr_kind);
     free(p->pr_sg);
     p->npr = n;
@@ -1699,26 +1795,8 @@ void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id)
         int one, ns = fast_operands(p, o, &src, &one);
         for (int k = 0; k < ns; k++) need[src[k]] = 1;
     }
-    p->pfops = sl_calloc((size_t)p->nfops + 1, sizeof(fop));
-    p->pblk = sl_calloc((size_t)p->nblk + 1, sizeof(fblock));
-    p->npblk = 0;
-    int m = 0;
-    for (int b = 0; b < p->nblk; b++) {
-        const fblock *B = &p->blk[b];
-        int start = m;
-        for (int j = B->start; j < B->start + B->n; j++)
-            if (keep[j]) p->pfops[m++] = p->fops[j];
-        if (m == start) continue;
-        fblock *P = p->npblk ? &p->pblk[p->npblk - 1] : NULL;
-        if (P && P->type == B->type) {
-            P->n += m - start;
-        } else {
-            P = &p->pblk[p->npblk++];
-            P->type = B->type;
-            P->start = start;
-            P->n = m - start;
-        }
-    }
+    rprog_free(&p->prun);
+    p->prun = rprog_build(p, p->fops, p->nfops, keep);
     free(keep);
     free(need);
 }
@@ -1734,7 +1812,7 @@ void bg_probe_eval(bg_prog *p, double t, const double *x, double *out)
                          : p->pr_sg[i] * vs[p->pr_slot[i]];
         return;
     }
-    run_blocks(p, p->pfops, p->pblk, p->npblk, t, x, p->xd);
+    run_prog(p, p->prun, t, x, p->xd);
     p->cache_ok = 0; /* the slots are partly this point's now */
     for (int i = 0; i < p->npr; i++) out[i] = p->pr_sg[i] * vs[p->pr_slot[i]];
 }
