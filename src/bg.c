@@ -1237,17 +1237,20 @@ enum { RT_CONST, RT_SRC, RT_SCALE, RT_DIV, RT_LIN1, RT_LIN2, RT_LIN3, RT_LIN4, R
 
 typedef struct rop {
     int dst;
-    int s[4];     /* operand slots: LIN terms; s[0] the input of SCALE, DIV, LAW, TFMOD */
+    int s[4];     /* operand slots: LIN terms; s[0] the input of SCALE, DIV, LAW, TFMOD;
+                  ** RT_LAW s[1]: the law's first state */
     int n, aux;   /* RT_LINN: n terms at fsrc/fc + aux; RT_LAW: law index; RT_SRC,
                   ** RT_TFMOD: node (n: TFMOD power) */
     double c[4];  /* LIN coefficients; c[0] constant, scale, divisor; LAW c[0], c[1]
                   ** the signs of input and output; TFMOD c[0] the input's sign */
+    const bg_law *L; /* RT_LAW */
 } rop;
 
 typedef struct rprog {
     rop *ops;
     int nops, nr;
     int *end;     /* end[r * RT_N + k]: end of round r's loop of type k in ops */
+    unsigned *mask; /* per round: bit k set when its loop of type k has ops */
 } rprog;
 
 static void rprog_free(rprog **rp)
@@ -1255,6 +1258,7 @@ static void rprog_free(rprog **rp)
     if (!*rp) return;
     free((*rp)->ops);
     free((*rp)->end);
+    free((*rp)->mask);
     free(*rp);
     *rp = NULL;
 }
@@ -1304,6 +1308,7 @@ static rprog *rprog_build(const bg_prog *p, const fop *f, int nf, const unsigned
     P->nops = nk;
     P->ops = sl_calloc((size_t)nk + 1, sizeof(rop));
     P->end = sl_calloc((size_t)(nr * RT_N) + 1, sizeof(int));
+    P->mask = sl_calloc((size_t)nr + 1, sizeof(unsigned));
     int m = 0;
     for (int at = 0; at < nr * RT_N; at++) { /* position by position, in f's order */
         for (int j = 0; j < nf; j++) {
@@ -1324,6 +1329,8 @@ static rprog *rprog_build(const bg_prog *p, const fop *f, int nf, const unsigned
                 break;
             case RT_LAW:
                 r->s[0] = o->a;
+                r->s[1] = p->lawz[o->li];
+                r->L = p->g->nodes[o->node].law;
                 r->aux = o->li;
                 r->c[0] = o->sg;
                 r->c[1] = o->osg;
@@ -1348,6 +1355,8 @@ static rprog *rprog_build(const bg_prog *p, const fop *f, int nf, const unsigned
             }
         }
         P->end[at] = m;
+        if (m > (at ? P->end[at - 1] : 0))
+            P->mask[at / RT_N] |= 1u << (at % RT_N);
     }
     free(pos);
     free(prod);
@@ -1364,41 +1373,54 @@ static void run_prog(bg_prog *p, const rprog *P, double t, const double *x, doub
     const rop *o = P->ops, *E;
     for (int r = 0; r < P->nr; r++) {
         const int *e = P->end + r * RT_N;
-        for (E = P->ops + e[RT_CONST]; o < E; o++) vs[o->dst] = o->c[0];
-        for (E = P->ops + e[RT_SRC]; o < E; o++) {
-            const node *n = &g->nodes[o->aux];
-            vs[o->dst] = n->has_sig ? n->sig.fn(n->sig.ctx, t, x) : o->c[0];
-        }
-        for (E = P->ops + e[RT_SCALE]; o < E; o++) vs[o->dst] = o->c[0] * vs[o->s[0]];
-        for (E = P->ops + e[RT_DIV]; o < E; o++) vs[o->dst] = vs[o->s[0]] / o->c[0];
-        for (E = P->ops + e[RT_LIN1]; o < E; o++) vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]];
-        for (E = P->ops + e[RT_LIN2]; o < E; o++)
-            vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]];
-        for (E = P->ops + e[RT_LIN3]; o < E; o++)
-            vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]] +
-                         o->c[2] * vs[o->s[2]];
-        for (E = P->ops + e[RT_LIN4]; o < E; o++)
-            vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]] +
-                         o->c[2] * vs[o->s[2]] + o->c[3] * vs[o->s[3]];
-        for (E = P->ops + e[RT_LINN]; o < E; o++) {
-            const int *s = p->fsrc + o->aux;
-            const double *c = p->fc + o->aux;
-            double val = 0;
-            for (int k = 0; k < o->n; k++) val += c[k] * vs[s[k]];
-            vs[o->dst] = val;
-        }
-        for (E = P->ops + e[RT_TFMOD]; o < E; o++) {
-            const node *n = &g->nodes[o->aux];
-            double m = n->sig.fn(n->sig.ctx, t, x);
-            vs[o->dst] = (o->n > 0 ? m : 1.0 / m) * (o->c[0] * vs[o->s[0]]);
-        }
-        for (E = P->ops + e[RT_LAW]; o < E; o++) {
-            int li = o->aux, zi = p->lawz[li];
-            const bg_law *L = g->nodes[p->lawnode[li]].law;
-            double in = o->c[0] * vs[o->s[0]];
-            p->lawval[li] = in;
-            vs[o->dst] = o->c[1] * L->cls->eval(L, t, in, x + zi, xdot + zi);
-        }
+        unsigned has = P->mask[r];
+#define HAS(k) (has & (1u << (k)))
+        if (HAS(RT_CONST))
+            for (E = P->ops + e[RT_CONST]; o < E; o++) vs[o->dst] = o->c[0];
+        if (HAS(RT_SRC))
+            for (E = P->ops + e[RT_SRC]; o < E; o++) {
+                const node *n = &g->nodes[o->aux];
+                vs[o->dst] = n->has_sig ? n->sig.fn(n->sig.ctx, t, x) : o->c[0];
+            }
+        if (HAS(RT_SCALE))
+            for (E = P->ops + e[RT_SCALE]; o < E; o++) vs[o->dst] = o->c[0] * vs[o->s[0]];
+        if (HAS(RT_DIV))
+            for (E = P->ops + e[RT_DIV]; o < E; o++) vs[o->dst] = vs[o->s[0]] / o->c[0];
+        if (HAS(RT_LIN1))
+            for (E = P->ops + e[RT_LIN1]; o < E; o++) vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]];
+        if (HAS(RT_LIN2))
+            for (E = P->ops + e[RT_LIN2]; o < E; o++)
+                vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]];
+        if (HAS(RT_LIN3))
+            for (E = P->ops + e[RT_LIN3]; o < E; o++)
+                vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]] +
+                             o->c[2] * vs[o->s[2]];
+        if (HAS(RT_LIN4))
+            for (E = P->ops + e[RT_LIN4]; o < E; o++)
+                vs[o->dst] = 0.0 + o->c[0] * vs[o->s[0]] + o->c[1] * vs[o->s[1]] +
+                             o->c[2] * vs[o->s[2]] + o->c[3] * vs[o->s[3]];
+        if (HAS(RT_LINN))
+            for (E = P->ops + e[RT_LINN]; o < E; o++) {
+                const int *s = p->fsrc + o->aux;
+                const double *c = p->fc + o->aux;
+                double val = 0;
+                for (int k = 0; k < o->n; k++) val += c[k] * vs[s[k]];
+                vs[o->dst] = val;
+            }
+        if (HAS(RT_TFMOD))
+            for (E = P->ops + e[RT_TFMOD]; o < E; o++) {
+                const node *n = &g->nodes[o->aux];
+                double m = n->sig.fn(n->sig.ctx, t, x);
+                vs[o->dst] = (o->n > 0 ? m : 1.0 / m) * (o->c[0] * vs[o->s[0]]);
+            }
+        if (HAS(RT_LAW))
+            for (E = P->ops + e[RT_LAW]; o < E; o++) {
+                int zi = o->s[1];
+                double in = o->c[0] * vs[o->s[0]];
+                p->lawval[o->aux] = in;
+                vs[o->dst] = o->c[1] * o->L->cls->eval(o->L, t, in, x + zi, xdot + zi);
+            }
+#undef HAS
     }
 }
 

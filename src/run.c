@@ -64,6 +64,7 @@ typedef struct acc {
     long low_n;
     win_row *ring;          /* the last 0.5 s of rows */
     long r0, rn, rcap;
+    double ring_from;       /* rows before this cannot be in the final 0.5 s */
     double t_last, prev_t, prev_acc;
     double peak, pacc, pjerk;
     int slip_pending;       /* the last row after ts slipped: lockup is the next row */
@@ -130,7 +131,7 @@ static void acc_row(acc *a, const double *row)
         for (int k = 0; k < 6; k++) a->low_sum[k] += row[MEMBER_COL[k]];
         a->low_n++;
     }
-    ring_push(a, t, row);
+    if (t >= a->ring_from) ring_push(a, t, row);
     if (t >= a->ts) {
         double out = row[GB_OUT], ac = row[GB_OUT_ACC];
         if (out > a->peak) a->peak = out;
@@ -321,6 +322,10 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
     o.quad_ctx = M;
     acc a = {0};
     a.ts = c->P.gb.t_shift;
+    /* a completed run's last row is the last grid point, within one output
+    ** step of the end: the final window starts after end - dt - 0.5 (a
+    ** second of margin) */
+    a.ring_from = c->P.sim.end - 2 * c->P.sim.output_dt - 1.5;
     a.peak = -INFINITY;
     a.lockup_t = NAN;
     a.owc_release_t = NAN;
