@@ -113,8 +113,7 @@ static void desc_gears(const gb_params *P, tr_desc *t)
 
 int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
 {
-    (void)e;
-    memset(t, 0, sizeof *t);
+    (void)e; /* t is zeroed by the caller (fresh pages: most of it stays unused) */
     snprintf(t->name, sizeof t->name, "study double-pinion gearbox");
     t->s_damp = t->s_stiff = t->s_inertia = 1; /* the scalings are gb_derive's */
     desc_set(P, D, t);
@@ -183,9 +182,9 @@ int gb_model_build(const gb_params *P, gb_model *M, sl_err *e)
 {
     M->P = *P;
     if (gb_derive(P, &M->D, e) != 0) return -1;
-    M->t = sl_calloc(1, sizeof *M->t);
+    M->t = sl_calloc_pages(sizeof *M->t); /* tables for the largest description */
     if (gb_desc(P, &M->D, M->t, e) != 0 || trb_build(M->t, &M->tm, e) != 0) {
-        free(M->t);
+        sl_free_pages(M->t, sizeof *M->t);
         M->t = NULL;
         return -1;
     }
@@ -228,7 +227,7 @@ void gb_model_free(gb_model *M)
     trb_free(&M->tm);
     M->g = NULL;
     M->prog = NULL;
-    free(M->t);
+    sl_free_pages(M->t, sizeof *M->t);
     M->t = NULL;
 }
 

@@ -35,7 +35,7 @@
 #include "gearbox.h"
 #include "trans_build.h"
 
-/* Fills t (zeroed here) from P and its derivation D. Returns 0 or -1 with e. */
+/* Fills t (which must be zeroed) from P and its derivation D. Returns 0 or -1 with e. */
 int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e);
 
 /* A study case built by trb_build, with the node ids and signals its

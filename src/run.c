@@ -116,6 +116,16 @@ static void stair_push(stair *s, double v, double t, int sign)
     s->n++;
 }
 
+/* Room for n rows at once: a staircase grows by a row per output row on a
+** monotone signal; growing it by doubling copies it (and faults in fresh
+** pages) every time. The pages of the room are used only as it fills. */
+static void stair_reserve(stair *s, long n)
+{
+    s->cap = n;
+    s->v = sl_reallocarray(s->v, (size_t)n, sizeof(double));
+    s->t_next = sl_reallocarray(s->t_next, (size_t)n, sizeof(double));
+}
+
 /* The latest staircase row with |v - fin| > band: its index in s, or -1. */
 static long stair_last_out(const stair *s, double fin, double band)
 {
@@ -303,10 +313,11 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
                    void (*row_cb)(void *ctx, const double *row), void *ctx, sl_err *e)
 {
     memset(m, 0, sizeof *m);
-    gb_model *M = sl_calloc(1, sizeof *M);
+    /* the model's tables are sized for the largest transmission: fresh pages */
+    gb_model *M = sl_calloc_pages(sizeof *M);
     int rc = -1;
     if (gb_model_build(&c->P.gb, M, e) != 0) {
-        free(M);
+        sl_free_pages(M, sizeof *M);
         return -1;
     }
     int nx = bg_nstates(M->prog);
@@ -323,9 +334,14 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
     acc a = {0};
     a.ts = c->P.gb.t_shift;
     /* a completed run's last row is the last grid point, within one output
-    ** step of the end: the final window starts after end - dt - 0.5 (a
-    ** second of margin) */
-    a.ring_from = c->P.sim.end - 2 * c->P.sim.output_dt - 1.5;
+    ** step of the end: the final window starts after end - dt - 0.5 */
+    a.ring_from = c->P.sim.end - 2 * c->P.sim.output_dt - 0.5 - 1e-6 * (1 + fabs(c->P.sim.end));
+    /* the staircases hold at most the rows after the shift start */
+    double rows_after = (c->P.sim.end - a.ts) / c->P.sim.output_dt + 4;
+    if (rows_after > 256 && rows_after < (double)(1L << 24)) {
+        stair_reserve(&a.hi, (long)rows_after);
+        stair_reserve(&a.lo, (long)rows_after);
+    }
     a.peak = -INFINITY;
     a.lockup_t = NAN;
     a.owc_release_t = NAN;
@@ -350,7 +366,7 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
     free(x0);
     free(atol);
     gb_model_free(M);
-    free(M);
+    sl_free_pages(M, sizeof *M);
     return rc;
 }
 

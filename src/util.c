@@ -14,6 +14,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -94,6 +95,63 @@ void *sl_calloc(size_t count, size_t size)
     void *p = calloc(count ? count : 1, size ? size : 1);
     if (!p) oom();
     return p;
+}
+
+/* Blocks freed by sl_free_pages stay with their thread for the next case of a
+** campaign (reused blocks are cleared: their pages are in memory by then, a
+** fault each again would cost more); a thread's blocks are unmapped when it
+** ends. */
+#define PAGE_CACHE 4
+static _Thread_local struct {
+    void *p;
+    size_t n;
+} page_cache[PAGE_CACHE];
+static pthread_key_t page_key;
+static pthread_once_t page_once = PTHREAD_ONCE_INIT;
+
+static void page_cache_drop(void *unused)
+{
+    (void)unused;
+    for (int i = 0; i < PAGE_CACHE; i++)
+        if (page_cache[i].p) {
+            munmap(page_cache[i].p, page_cache[i].n);
+            page_cache[i].p = NULL;
+        }
+}
+
+static void page_key_init(void)
+{
+    pthread_key_create(&page_key, page_cache_drop);
+}
+
+void *sl_calloc_pages(size_t n)
+{
+    if (n == 0) n = 1;
+    for (int i = 0; i < PAGE_CACHE; i++)
+        if (page_cache[i].p && page_cache[i].n == n) {
+            void *p = page_cache[i].p;
+            page_cache[i].p = NULL;
+            memset(p, 0, n);
+            return p;
+        }
+    void *p = mmap(NULL, n, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) oom();
+    return p;
+}
+
+void sl_free_pages(void *p, size_t n)
+{
+    if (!p) return;
+    if (n == 0) n = 1;
+    for (int i = 0; i < PAGE_CACHE; i++)
+        if (!page_cache[i].p) {
+            pthread_once(&page_once, page_key_init);
+            pthread_setspecific(page_key, page_cache); /* so the thread's end drops them */
+            page_cache[i].p = p;
+            page_cache[i].n = n;
+            return;
+        }
+    munmap(p, n);
 }
 
 void *sl_realloc(void *p, size_t n)

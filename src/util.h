@@ -59,6 +59,13 @@ void *sl_malloc(size_t n);
 void *sl_calloc(size_t count, size_t size);
 void *sl_realloc(void *p, size_t n);
 void *sl_reallocarray(void *p, size_t count, size_t size);
+/* A zeroed block of n bytes for a large structure a case uses a small part of
+** (fixed-size tables): fresh anonymous pages, zero without being written, so
+** only the pages that are used cost a page fault (calloc clears them all);
+** a block the same thread freed before is reused, cleared. Never NULL; free
+** with sl_free_pages(p, n). */
+void *sl_calloc_pages(size_t n);
+void sl_free_pages(void *p, size_t n);
 char *sl_strdup(const char *s);
 char *sl_strndup(const char *s, size_t n);
 /* printf into a fresh heap string. */
