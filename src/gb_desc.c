@@ -18,12 +18,20 @@ static double load_at(const gb_params *P, double w)
     return P->T_load + P->c1_load * w + P->c2_load * w * fabs(w);
 }
 
-/* A schedule table from (time, value) pairs. A point out of time order is
-** left out, as the study's builder always did (sig_table_add refuses it). */
-static void table(sl_sig *s, const double *tv, int n)
+/* A schedule table from (time, value) pairs. The scenario's checks keep the
+** points in time order (launch before the pre-shift cut, ramp_fraction and
+** hold_margin ranges); a point out of order is refused here rather than left
+** out, so a check that misses a case cannot change the schedule silently. */
+static int table(sl_sig *s, const double *tv, int n, const char *what, sl_err *e)
 {
     memset(s, 0, sizeof *s);
-    for (int i = 0; i < n; i++) (void)sig_table_add(s, tv[2 * i], tv[2 * i + 1]);
+    for (int i = 0; i < n; i++)
+        if (sig_table_add(s, tv[2 * i], tv[2 * i + 1]) != 0)
+            return sl_seterr(e, SL_EXIT_INPUT,
+                             "%s: point %d (t = %.6g s) is before point %d (t = %.6g s); "
+                             "check shift.start, shift.duration, input.launch_s and the clutch "
+                             "ramp keys", what, i + 1, tv[2 * i], i, tv[2 * i - 2]);
+    return 0;
 }
 
 static void shaft(tr_desc *t, int i, const char *name, int member, double J, double drag)
@@ -113,7 +121,6 @@ static void desc_gears(const gb_params *P, tr_desc *t)
 
 int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
 {
-    (void)e;
     memset(t, 0, sizeof *t);
     snprintf(t->name, sizeof t->name, "study double-pinion gearbox");
     t->s_damp = t->s_stiff = t->s_inertia = 1; /* the scalings are gb_derive's */
@@ -134,7 +141,7 @@ int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
     double th_end = ts + dd * (1 + P->hold_margin);
     double cap[] = {0, 0, ts, 0, ts + P->ramp_fraction * dd, D->T_hold, th_end, D->T_hold,
                     th_end + 0.2, P->cap_max};
-    table(&C->schedule, cap, 5);
+    if (table(&C->schedule, cap, 5, "the clutch capacity schedule", e) != 0) return -1;
     C->has_schedule = 1;
     snprintf(O->name, sizeof O->name, "OWC");
     O->type = TR_OWC;
@@ -167,7 +174,7 @@ int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
         double Tsh = (D->kappa - 1) * D->T_hold;
         double ff[] = {0, 0, tl, Tlow, ts - P->b_pre, Tlow, ts, Tlow * (1 - P->b_cut),
                        ts + P->ramp_fraction * dd, Tsh, ts + dd, Tsh, ts + dd + 0.3, Thigh};
-        table(&R->motor_ff, ff, 7);
+        if (table(&R->motor_ff, ff, 7, "Scheme B's feed-forward torque", e) != 0) return -1;
     } else {
         R->speed_input = 1;
     }

@@ -116,6 +116,14 @@ tr_desc *tr_parse_over(const scenario *s, int n, const char *const *keys,
         set_kv(&c, sec, key, vals[i], file, line);
     }
     t = tr_parse(&c, e);
+    for (int i = 0; t && i < n; i++)
+        if (t->drive.has_profile && strcmp(keys[i], "drive.input_torque_Nm") == 0) {
+            /* the profile gives the input torque: the case's value would be ignored */
+            sl_seterr(e, SL_EXIT_INPUT, "%s:%d: %s: has no effect with drive.torque_profile, "
+                      "which gives the input torque over time (the profile cannot vary)",
+                      wfile && wfile[i] ? wfile[i] : s->path, wline ? wline[i] : 0, keys[i]);
+            tr_free(&t);
+        }
 out:
     for (int i = 0; i < nown; i++) free(owned[i]);
     free(owned);

@@ -245,11 +245,31 @@ static void test_scales(void **st)
     print_message("scales: worst %.2e of a range\n", compare(bs, 7, ss, 8));
 }
 
+/* A schedule point out of time order is an input error, not left out: the
+** scenario's range checks keep the points ordered, so the parameters are
+** set past them here (a ramp longer than the held phase). */
+static void test_schedule_order(void **st)
+{
+    (void)st;
+    sl_err e = {0};
+    scenario *b = load("scenarios/baseline.ini", NULL, 0);
+    gb_params P = b->cases[0].P.gb;
+    P.ramp_fraction = 1.5;
+    P.hold_margin = 0.1;
+    gb_model *M = sl_calloc(1, sizeof *M);
+    assert_int_not_equal(gb_model_build(&P, M, &e), 0);
+    assert_int_equal(e.code, SL_EXIT_INPUT);
+    if (!strstr(e.msg, "the clutch capacity schedule: point 4 (t = ")) fail_msg("%s", e.msg);
+    assert_null(M->t);
+    free(M);
+    sc_free(&b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_same_graph), cmocka_unit_test(test_default),
         cmocka_unit_test(test_lag_and_friction), cmocka_unit_test(test_motor),
-        cmocka_unit_test(test_scales)};
+        cmocka_unit_test(test_scales), cmocka_unit_test(test_schedule_order)};
     return cmocka_run_group_tests_name("gb_desc", tests, NULL, NULL);
 }
