@@ -22,6 +22,21 @@ static const char *shaft_or_housing(const tr_desc *t, int s)
     return s >= 0 ? t->shaft[s].name : "housing";
 }
 
+static const char *member_name(const tr_desc *t, int i) { return t->mem_name[i]; }
+static const char *elem_name(const tr_desc *t, int i) { return t->elem[i].name; }
+
+/* A JSON array of the names of items idx[0..n-1]: ["a", "b"]. */
+static void json_names(sl_buf *b, const tr_desc *t, const int *idx, int n,
+                       const char *(*name)(const tr_desc *, int))
+{
+    sl_buf_puts(b, "[");
+    for (int k = 0; k < n; k++) {
+        if (k) sl_buf_puts(b, ", ");
+        sl_json_str(b, name(t, idx[k]));
+    }
+    sl_buf_puts(b, "]");
+}
+
 void tr_json(const tr_desc *t, sl_buf *b)
 {
     sl_buf_puts(b, "{\"transmission\": {\"name\": ");
@@ -47,24 +62,18 @@ void tr_json(const tr_desc *t, sl_buf *b)
             sl_buf_printf(b, "%s\"%s\": %d", first ? "" : ", ", key, G->z[w]);
             first = 0;
         }
-        sl_buf_puts(b, "}, \"members\": [");
-        for (int k = 0; k < G->nmem; k++) {
-            if (k) sl_buf_puts(b, ", ");
-            sl_json_str(b, t->mem_name[G->member[k]]);
-        }
-        sl_buf_puts(b, "]}");
+        sl_buf_puts(b, "}, \"members\": ");
+        json_names(b, t, G->member, G->nmem, member_name);
+        sl_buf_puts(b, "}");
     }
     sl_buf_puts(b, "],\n  \"shafts\": [");
     for (int i = 0; i < t->nshafts; i++) {
         const tr_shaft *S = &t->shaft[i];
         sl_buf_puts(b, i ? ",\n    {\"name\": " : "\n    {\"name\": ");
         sl_json_str(b, S->name);
-        sl_buf_puts(b, ", \"members\": [");
-        for (int k = 0; k < S->nmem; k++) {
-            if (k) sl_buf_puts(b, ", ");
-            sl_json_str(b, t->mem_name[S->mem[k]]);
-        }
-        sl_buf_puts(b, "]}");
+        sl_buf_puts(b, ", \"members\": ");
+        json_names(b, t, S->mem, S->nmem, member_name);
+        sl_buf_puts(b, "}");
     }
     sl_buf_puts(b, "],\n  \"elements\": [");
     for (int i = 0; i < t->nelems; i++) {
@@ -84,12 +93,9 @@ void tr_json(const tr_desc *t, sl_buf *b)
         const tr_gear *G = &t->gear[g];
         sl_buf_puts(b, g ? ",\n    {\"name\": " : "\n    {\"name\": ");
         sl_json_str(b, G->name);
-        sl_buf_puts(b, ", \"engaged\": [");
-        for (int k = 0; k < G->neng; k++) {
-            if (k) sl_buf_puts(b, ", ");
-            sl_json_str(b, t->elem[G->eng[k]].name);
-        }
-        sl_buf_puts(b, "], \"ratio\": ");
+        sl_buf_puts(b, ", \"engaged\": ");
+        json_names(b, t, G->eng, G->neng, elem_name);
+        sl_buf_puts(b, ", \"ratio\": ");
         sl_json_num(b, G->ratio);
         sl_buf_puts(b, ", \"open_slip_per_input\": {");
         int first = 1;
