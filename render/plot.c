@@ -17,15 +17,11 @@
 #include <cairo.h>
 #include <cairo-pdf.h>
 #include <cairo-svg.h>
-#include <fontconfig/fontconfig.h>
 #include <pango/pangocairo.h>
-#include <pango/pangofc-fontmap.h>
 #include <png.h>
 #include <zlib.h>
 
-#ifndef PLOT_FONT_DIR
-#define PLOT_FONT_DIR "/usr/share/fonts/truetype/dejavu"
-#endif
+#include "fontmap.h"
 
 #define PDF_FIXED_DATE "2000-01-01T00:00:00Z"
 
@@ -400,33 +396,7 @@ static PangoFontMap *font_map(sl_err *e)
     if (g_fontmap) return g_fontmap;
     static const char *const files[] = {"DejaVuSans.ttf", "DejaVuSans-Bold.ttf",
                                         "DejaVuSans-Oblique.ttf", "DejaVuSans-BoldOblique.ttf"};
-    FcConfig *cfg = FcConfigCreate();
-    if (!cfg) {
-        sl_seterr(e, SL_EXIT_INPUT, "fontconfig: cannot create a configuration");
-        return NULL;
-    }
-    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
-        char *path = sl_aprintf("%s/%s", PLOT_FONT_DIR, files[i]);
-        FcBool ok = FcConfigAppFontAddFile(cfg, (const FcChar8 *)path);
-        if (!ok && i == 0) {
-            sl_seterr(e, SL_EXIT_INPUT,
-                      "%s: cannot load the figure font (install fonts-dejavu-core)", path);
-            free(path);
-            FcConfigDestroy(cfg);
-            return NULL;
-        }
-        free(path);
-    }
-    PangoFontMap *fm = pango_cairo_font_map_new_for_font_type(CAIRO_FONT_TYPE_FT);
-    if (!fm || !PANGO_IS_FC_FONT_MAP(fm)) {
-        if (fm) g_object_unref(fm);
-        FcConfigDestroy(cfg);
-        sl_seterr(e, SL_EXIT_INPUT, "pango: no FreeType/fontconfig font map available");
-        return NULL;
-    }
-    pango_fc_font_map_set_config(PANGO_FC_FONT_MAP(fm), cfg);
-    FcConfigDestroy(cfg); /* the font map holds its own reference */
-    g_fontmap = fm;
+    g_fontmap = font_map_new(files, sizeof files / sizeof files[0], 1u, "figure", e);
     return g_fontmap;
 }
 

@@ -13,7 +13,7 @@
 ** line widths grow with scale. SVG and PDF have the same layout, with a page of
 ** width_px*72/(100*scale) points (16 x 10 in for the default 1600 x 1000).
 **
-** Reproducibility. The module loads DejaVu Sans itself (PLOT_FONT_DIR, default
+** Reproducibility. The module loads DejaVu Sans itself (fontmap.h: FONT_DIR, default
 ** /usr/share/fonts/truetype/dejavu, into a private fontconfig configuration that
 ** holds nothing else), with hint metrics off, hint style none and grey
 ** antialiasing, so the same input gives the same PNG pixels on the same machine.

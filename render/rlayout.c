@@ -9,14 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <fontconfig/fontconfig.h>
 #include <librsvg/rsvg.h>
 #include <pango/pangocairo.h>
-#include <pango/pangofc-fontmap.h>
 
-#ifndef RL_FONT_DIR
-#define RL_FONT_DIR "/usr/share/fonts/truetype/dejavu"
-#endif
+#include "fontmap.h"
 
 typedef struct rl_priv {
     PangoFontMap *fm;
@@ -31,33 +27,7 @@ static PangoFontMap *font_map(sl_err *e)
     static const char *const files[] = {"DejaVuSans.ttf", "DejaVuSans-Bold.ttf",
                                         "DejaVuSans-Oblique.ttf", "DejaVuSans-BoldOblique.ttf",
                                         "DejaVuSansMono.ttf", "DejaVuSansMono-Bold.ttf"};
-    FcConfig *cfg = FcConfigCreate();
-    if (!cfg) {
-        sl_seterr(e, SL_EXIT_INPUT, "fontconfig: cannot create a configuration");
-        return NULL;
-    }
-    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
-        char *path = sl_aprintf("%s/%s", RL_FONT_DIR, files[i]);
-        FcBool ok = FcConfigAppFontAddFile(cfg, (const FcChar8 *)path);
-        if (!ok && (i == 0 || i == 4)) {
-            sl_seterr(e, SL_EXIT_INPUT, "%s: cannot load the report font (install "
-                      "fonts-dejavu-core)", path);
-            free(path);
-            FcConfigDestroy(cfg);
-            return NULL;
-        }
-        free(path);
-    }
-    PangoFontMap *fm = pango_cairo_font_map_new_for_font_type(CAIRO_FONT_TYPE_FT);
-    if (!fm || !PANGO_IS_FC_FONT_MAP(fm)) {
-        if (fm) g_object_unref(fm);
-        FcConfigDestroy(cfg);
-        sl_seterr(e, SL_EXIT_INPUT, "pango: no FreeType/fontconfig font map available");
-        return NULL;
-    }
-    pango_fc_font_map_set_config(PANGO_FC_FONT_MAP(fm), cfg);
-    FcConfigDestroy(cfg);
-    return fm;
+    return font_map_new(files, sizeof files / sizeof files[0], 1u | 1u << 4, "report", e);
 }
 
 int rl_init(rl *L, cairo_t *cr, sl_err *e)
