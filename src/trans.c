@@ -1188,13 +1188,9 @@ static int parse_drive(pctx *P)
     if (pk) {
         if (parse_table(P, pk, &D->profile) != 0) return -1;
         D->has_profile = 1;
-        /* the profile replaces the constant torque: a value for it in the
-        ** same file would be ignored, so it is refused (a base file's value is
-        ** what a derived file's profile replaces; a case's: tr_parse_over) */
-        const sc_kv *tk = get(P, "drive", "input_torque_Nm");
-        if (tk && strcmp(tk->file, pk->file) == 0)
-            return fail_kv(P, tk, "has no effect with drive.torque_profile (%s:%d), which gives "
-                           "the input torque over time; remove one of the two", pk->file, pk->line);
+        /* the profile replaces the constant torque (a base file's, or one in
+        ** the same file: a run directory's scenario.ini holds the merged keys);
+        ** a case that varies it is refused in tr_parse_over */
     }
     const sc_kv *ik = get(P, "drive", "input");
     if (ik) {

@@ -165,8 +165,8 @@ static void test_case_bad_keys(void **st)
             fail_msg("%s: got '%s'", bad[i].line, e.msg);
     }
     /* a constant input torque where a profile gives it: refused in a case
-    ** (line 3) and beside the profile in one file (line 3, the torque key),
-    ** accepted as the base file's value the derived file's profile replaces */
+    ** (line 3); accepted as the base file's value the derived file's profile
+    ** replaces (and so in a run directory's merged scenario.ini) */
     {
         const char *pc = write_sc("prof_case", "zf8hp_kickdown.ini",
                                   "[case.x]\ndrive.input_torque_Nm = 300\n");
@@ -177,13 +177,6 @@ static void test_case_bad_keys(void **st)
         snprintf(where, sizeof where, "%s:3: drive.input_torque_Nm: has no effect with "
                  "drive.torque_profile", pc);
         if (strncmp(ec.msg, where, strlen(where)) != 0) fail_msg("got '%s'", ec.msg);
-        const char *pf = write_sc("prof_file", "zf8hp.ini",
-                                  "[drive]\ninput_torque_Nm = 300\ntorque_profile = 0:0, 1:300\n");
-        sl_err ef = {0};
-        assert_null(sc_load(pf, NULL, 0, &ef));
-        snprintf(where, sizeof where, "%s:3: drive.input_torque_Nm: has no effect with "
-                 "drive.torque_profile (%s:4)", pf, pf);
-        if (strncmp(ef.msg, where, strlen(where)) != 0) fail_msg("got '%s'", ef.msg);
         const char *pb = write_sc("prof_base", "zf8hp.ini",
                                   "[drive]\ntorque_profile = 0:0, 1:300\n");
         sl_err eb = {0};
