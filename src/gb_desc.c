@@ -282,7 +282,7 @@ void gb_model_sample(gb_model *M, double t, const double *x, double *row)
     row[GB_T_CL] = v[PR_CL_E];
     row[GB_T_OWC] = -v[PR_OWC_E];
     row[GB_SLIP] = v[PR_CL_F];
-    row[GB_CAP] = sig_value(M->s_cap, t);
+    row[GB_CAP] = sig_at(M->s_cap, t);
     /* output shaft torque: spring + damper on the relative-speed junction */
     row[GB_T_SHAFT] = v[PR_KOUT] + v[PR_ROUT];
     for (int i = 0; i < 3; i++) row[GB_F1 + i] = v[PR_M + i] + v[PR_RM + i];

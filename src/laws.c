@@ -66,10 +66,36 @@ double sig_value(const sl_sig *s, double t)
     }
 }
 
+/* The interval lo with t[lo] <= t < t[lo + 1] is unique in a table of
+** non-decreasing times, so a hint that satisfies it is the interval the
+** bisection of sig_value finds, and the value is the same expression of it. */
+double sig_at(sl_sig *s, double t)
+{
+    if (s->type != SIG_TABLE) return sig_value(s, t);
+    int n = s->n;
+    if (n == 0) return 0;
+    if (t <= s->t[0]) return s->v[0];
+    if (t >= s->t[n - 1]) return s->v[n - 1];
+    int lo = s->hint;
+    if (!(lo >= 0 && lo < n - 1 && s->t[lo] <= t && t < s->t[lo + 1])) {
+        int hi = n - 1;
+        lo = 0;
+        while (hi - lo > 1) {
+            int mid = (lo + hi) / 2;
+            if (s->t[mid] <= t) lo = mid; else hi = mid;
+        }
+        s->hint = lo;
+    }
+    int hi = lo + 1;
+    double dt = s->t[hi] - s->t[lo];
+    if (dt <= 0) return s->v[hi];
+    return s->v[lo] + (s->v[hi] - s->v[lo]) * (t - s->t[lo]) / dt;
+}
+
 double sig_fn(void *ctx, double t, const double *x)
 {
     (void)x;
-    return sig_value(ctx, t);
+    return sig_at(ctx, t);
 }
 
 bg_signal sig_bind(sl_sig *s)

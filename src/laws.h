@@ -21,12 +21,17 @@ typedef struct sl_sig {
     double t[SIG_MAXPTS];  /* table times (increasing) */
     double v[SIG_MAXPTS];  /* table values; held constant outside */
     double offset, amplitude, freq_hz, phase, start, duration, width, period, height;
+    int hint;              /* sig_at: the table interval of the last query (a guess) */
 } sl_sig;
 
 void sig_const(sl_sig *s, double v);
 /* Appends a table point; returns -1 when full or out of order. */
 int sig_table_add(sl_sig *s, double t, double v);
 double sig_value(const sl_sig *s, double t);
+/* sig_value, bit-identical, starting a table's search at the interval of the
+** signal's last query (queries in a solve are mostly monotone in time); it
+** writes s->hint, so s must belong to one thread (a model's own signal). */
+double sig_at(sl_sig *s, double t);
 /* bg_signal adapter: ctx is an sl_sig*. */
 double sig_fn(void *ctx, double t, const double *x);
 bg_signal sig_bind(sl_sig *s);
