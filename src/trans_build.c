@@ -379,10 +379,17 @@ double trb_input_torque(const tr_model *M, double tm)
     return base_torque(M->t, tm) * sig_value(&M->torque, tm) + sig_value(&M->blip, tm);
 }
 
+/* trb_input_torque of the model's own tables (sig_at: the search starts at
+** the last query's interval), the same value */
+static double input_torque_at(tr_model *M, double tm)
+{
+    return base_torque(M->t, tm) * sig_at(&M->torque, tm) + sig_at(&M->blip, tm);
+}
+
 static double torque_fn(void *ctx, double tm, const double *x)
 {
     (void)x;
-    return trb_input_torque(ctx, tm);
+    return input_torque_at(ctx, tm);
 }
 
 static int sched_full(const tr_shift *S, sl_err *e)
@@ -562,12 +569,13 @@ static int schedule(tr_model *M, sl_err *e)
         trb_phase *P = &M->ph[k];
         double Jg = gear_inertia(M, g);
         double t_plan = S->order == TR_INERTIA_FIRST ? S->start : P->torque_end;
+        double ratio = t->gear[g].ratio, c_eng = D->c_engine, launch_s = D->launch_s;
         while (tt < t_plan) {
-            double w_out = w_in / t->gear[g].ratio;
-            double Tin = trb_input_torque(M, tt) - D->c_engine * w_in;
-            double Tl = tt < D->launch_s ? load_at_output(t, w_out) * tt / D->launch_s
-                                         : load_at_output(t, w_out);
-            w_in += h * (Tin - Tl / t->gear[g].ratio) / Jg;
+            double w_out = w_in / ratio;
+            double Tin = input_torque_at(M, tt) - c_eng * w_in;
+            double Tl = tt < launch_s ? load_at_output(t, w_out) * tt / launch_s
+                                      : load_at_output(t, w_out);
+            w_in += h * (Tin - Tl / ratio) / Jg;
             if (w_in < 0) w_in = 0;
             tt += h;
         }
@@ -636,9 +644,8 @@ static int schedule(tr_model *M, sl_err *e)
         /* on to the new gear: the output keeps its speed */
         (void)w_out;
         while (tt < P->lock_design) {
-            double Tin = trb_input_torque(M, tt) - D->c_engine * w_in;
-            w_in += h * (Tin - load_at_output(t, w_in / t->gear[g].ratio) / t->gear[g].ratio) /
-                    Jg;
+            double Tin = input_torque_at(M, tt) - c_eng * w_in;
+            w_in += h * (Tin - load_at_output(t, w_in / ratio) / ratio) / Jg;
             tt += h;
         }
         w_in = w_in / t->gear[g].ratio * t->gear[S->to].ratio;
