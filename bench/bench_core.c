@@ -4,13 +4,18 @@
 ** of N runs. Prints one JSON object on stdout.
 **
 **   bench_core BASELINE.ini PAPER.ini|- [N]     (-: the baseline case only)
+**   bench_core BASELINE.ini build [N]          the model build alone (as run_one
+**                                              does it): the process's first, then
+**                                              the median of N more
 */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <pthread.h>
+#include <sys/resource.h>
 
+#include "gb_desc.h"
 #include "run.h"
 
 static int cmp(const void *a, const void *b)
@@ -66,6 +71,40 @@ static double campaign_2threads(const scenario *s)
     return sl_wall_time() - w0;
 }
 
+static long minflt(void)
+{
+    struct rusage u;
+    getrusage(RUSAGE_SELF, &u);
+    return u.ru_minflt;
+}
+
+/* One model build and free of case c, as run_one does them; CPU seconds. */
+static double build_once(const sc_case *c)
+{
+    sl_err e = {0};
+    double c0 = sl_cpu_time();
+    gb_model *M = sl_calloc_pages(sizeof *M);
+    if (gb_model_build(&c->P.gb, M, &e) != 0) {
+        fprintf(stderr, "bench: %s\n", e.msg);
+        exit(3);
+    }
+    gb_model_free(M);
+    sl_free_pages(M, sizeof *M);
+    return sl_cpu_time() - c0;
+}
+
+static int bench_build(const scenario *s, int reps)
+{
+    double v[64];
+    long f0 = minflt();
+    double first = build_once(&s->cases[0]);
+    long f1 = minflt();
+    for (int r = 0; r < reps; r++) v[r] = build_once(&s->cases[0]);
+    printf("{\"build_cpu_ms_first\": %.4f, \"build_minflt_first\": %ld, \"build_cpu_ms\": %.4f, "
+           "\"runs\": %d}\n", 1e3 * first, f1 - f0, 1e3 * median(v, reps), reps);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     const char *base = argc > 1 ? argv[1] : "scenarios/baseline.ini";
@@ -74,6 +113,18 @@ int main(int argc, char **argv)
     sl_err e = {0};
     /* PAPER "-": the baseline case only (bench/bench_peers.py, per round) */
     int base_only = strcmp(paper, "-") == 0;
+    if (reps > 64) reps = 64;
+    if (reps < 1) reps = 1;
+    if (strcmp(paper, "build") == 0) {
+        scenario *b = sc_load(base, NULL, 0, &e);
+        if (!b) {
+            fprintf(stderr, "bench: %s\n", e.msg);
+            return 2;
+        }
+        int rc = bench_build(b, reps);
+        sc_free(&b);
+        return rc;
+    }
     scenario *sb = sc_load(base, NULL, 0, &e), *sp = base_only ? sb : sc_load(paper, NULL, 0, &e);
     if (!sb || !sp) {
         fprintf(stderr, "bench: %s\n", e.msg);
