@@ -161,7 +161,10 @@ $(BUILD)/bench_anim: bench/bench_anim.c $(RENDER_A) $(CORE_A)
 $(BUILD)/bench_video: bench/bench_video.c $(RENDER_A) $(CORE_A)
 	$(CC) $(RENDER_CFLAGS) -o $@ $< $(RENDER_A) $(CORE_A) $(LIBS)
 
-bench: all $(BUILD)/bench_core $(BUILD)/bench_anim $(BUILD)/bench_video
+$(BUILD)/anim_quality: bench/anim_quality.c $(RENDER_A) $(CORE_A)
+	$(CC) $(RENDER_CFLAGS) -o $@ $< $(RENDER_A) $(CORE_A) $(LIBS)
+
+bench: all $(BUILD)/bench_core $(BUILD)/bench_anim $(BUILD)/bench_video $(BUILD)/anim_quality
 	@sh bench/run.sh
 
 # libFuzzer targets (clang): make fuzz FUZZ_SECONDS=600 [FUZZ_TARGETS="scenario csv"]

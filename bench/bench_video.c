@@ -6,6 +6,7 @@
 ** rate (wall) and of the process CPU time per frame. Prints one BENCH_JSON
 ** line on stderr for bench/run.py (video_frames_per_s, target >= 40 on two
 ** free cores).
+**   build/bench_video [fxaa|msaa4|none]   anti-aliasing (default: anim_opts')
 */
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,7 +22,7 @@ static double median3(double a, double b, double c)
     return lo > m ? lo : m;
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     anim_gears g;
     anim_gears_default(&g);
@@ -36,6 +37,15 @@ int main(void)
     o.title_s = 0;   /* frames of the gear set only */
     o.quiet = 1;
     o.outputs = ANIM_OUT_WEBP | ANIM_OUT_MP4;
+    if (argc > 1) {
+        if (strcmp(argv[1], "fxaa") == 0) o.antialias = ANIM_AA_FXAA;
+        else if (strcmp(argv[1], "msaa4") == 0) o.antialias = ANIM_AA_MSAA, o.msaa = 4;
+        else if (strcmp(argv[1], "none") == 0) o.antialias = ANIM_AA_NONE;
+        else {
+            fprintf(stderr, "usage: bench_video [fxaa|msaa4|none]\n");
+            return 2;
+        }
+    }
     char tmpl[] = "/tmp/bench_video.XXXXXX";
     if (!mkdtemp(tmpl)) {
         perror("bench_video: mkdtemp");
@@ -56,16 +66,17 @@ int main(void)
         cpu[i] = 1e3 * st.cpu_s / st.frames;
         mp4_mb = st.mp4_bytes / 1048576.0;
         webp_mb = st.webp_bytes / 1048576.0;
-        fprintf(stderr, "bench: video pipeline %d frames %dx%d (webp+mp4): %.1f frames/s, %.1f "
-                "ms CPU per frame (GL thread %.1f ms/frame, mp4 thread busy %.1f ms/frame)\n",
-                st.frames, st.width, st.height, st.fps, cpu[i], 1e3 * st.render_s / st.frames,
+        fprintf(stderr, "bench: video pipeline %d frames %dx%d (webp+mp4, %s): %.1f frames/s, "
+                "%.1f ms CPU per frame (GL thread %.1f ms/frame, mp4 thread busy %.1f ms/frame)\n",
+                st.frames, st.width, st.height, anim_aa_name(&o), st.fps, cpu[i],
+                1e3 * st.render_s / st.frames,
                 1e3 * st.mp4_s / st.frames);
     }
     if (rc == ANIM_OK)
         fprintf(stderr, "BENCH_JSON {\"video_frames_per_s\": %.3f, \"video_cpu_ms_per_frame\": "
-                "%.3f, \"video_mp4_mb\": %.3f, \"video_webp_mb\": %.3f}\n",
-                median3(fps[0], fps[1], fps[2]), median3(cpu[0], cpu[1], cpu[2]), mp4_mb,
-                webp_mb);
+                "%.3f, \"video_mp4_mb\": %.3f, \"video_webp_mb\": %.3f, \"video_antialias\": "
+                "\"%s\"}\n", median3(fps[0], fps[1], fps[2]), median3(cpu[0], cpu[1], cpu[2]),
+                mp4_mb, webp_mb, anim_aa_name(&o));
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpl);
     if (system(cmd) != 0) fprintf(stderr, "bench_video: cannot remove %s\n", tmpl);

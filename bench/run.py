@@ -24,7 +24,10 @@ Sections:
             benchmark, build/bench_anim (frames_per_s, frames_vs_png_encode).
   video     build/bench_video: the report's video pipeline (WebP + MP4,
             1280x720, no PNG frames, rendering included), median of 3:
-            video_frames_per_s and video_cpu_ms_per_frame.
+            video_frames_per_s and video_cpu_ms_per_frame (the default
+            anti-aliasing, fxaa), then the same with msaa4 (video_msaa4_*);
+            build/anim_quality: PSNR of each anti-aliasing mode against a
+            64-sample reference and its GL + filter CPU per frame (aa_*).
   long_run  peak RSS of `shiftlab run` for a 200 s and a 2000 s baseline.
   report    `make report`: wall time, peak RSS, size of the report directory.
   trans_video  the ZF 8HP's sequence video (`shiftlab animate`, 1280x720, real
@@ -212,8 +215,9 @@ def frames():
     larger share of the cores than libpng's two, which flatters the wall
     ratio (1.9 measured so, 3.7 quiet)."""
     run = "out/bench/run_frames"
+    aa = os.environ.get("FRAMES_ANTIALIAS")  # e.g. msaa4, to compare with the default fxaa
     sh("./shiftlab run scenarios/baseline.ini -o %s --quiet --set animation.frames=png "
-       "--set animation.video=none" % run)
+       "--set animation.video=none%s" % (run, " --set animation.antialias=" + aa if aa else ""))
     timed(["./shiftlab", "animate", run, "--quiet"])  # warm-up; writes the frames
     fdir = os.path.join(run, "animation", "frames")
     pngs = sorted(os.path.join(fdir, f) for f in os.listdir(fdir)) if os.path.isdir(fdir) else []
@@ -265,18 +269,33 @@ def frames():
 
 @section("video")
 def video():
-    """WebP + MP4 at 1280x720 as the report makes them, rendering included."""
+    """WebP + MP4 at 1280x720 as the report makes them, rendering included;
+    then with llvmpipe's 4x MSAA instead of the default fxaa (one run each,
+    default first, each a median of 3); then the anti-aliasing quality."""
     exe = "build/bench_video"
     if not os.path.exists(exe):
         notes.append("video: build/bench_video missing")
         return
+    for mode, prefix in (("", "video_"), ("msaa4", "video_msaa4_")):
+        p = sh(exe + (" " + mode if mode else ""), check=False)
+        sys.stderr.write(p.stderr[-1500:])
+        m = re.search(r"BENCH_JSON (\{.*\})", p.stdout + p.stderr)
+        if not m:
+            notes.append("video: no BENCH_JSON line in the bench_video %s output" % mode)
+            continue
+        for k, v in json.loads(m.group(1)).items():
+            results[prefix + k[len("video_"):]] = v
+    exe = "build/anim_quality"
+    if not os.path.exists(exe):
+        notes.append("video: build/anim_quality missing")
+        return
     p = sh(exe, check=False)
-    sys.stderr.write(p.stderr[-1500:])
+    sys.stderr.write(p.stdout[-1500:])
     m = re.search(r"BENCH_JSON (\{.*\})", p.stdout + p.stderr)
     if m:
         results.update(json.loads(m.group(1)))
     else:
-        notes.append("video: no BENCH_JSON line in the bench_video output")
+        notes.append("video: no BENCH_JSON line in the anim_quality output")
 
 
 @section("long_run")
@@ -397,7 +416,8 @@ TARGETS = [
 
 
 def main():
-    sh("make --no-print-directory all build/bench_core build/bench_anim build/bench_video")
+    sh("make --no-print-directory all build/bench_core build/bench_anim build/bench_video "
+       "build/anim_quality")
     results["machine_before"] = machine()
     only = set(sys.argv[1:])
     for name, fn in SECTIONS:

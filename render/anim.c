@@ -41,6 +41,7 @@
 #include <webp/encode.h>
 #include <webp/mux.h>
 
+#include "aa.h"
 #include "gear.h"
 #include "glr.h"
 #include "scene.h"
@@ -85,7 +86,21 @@ void anim_opts_default(anim_opts *o)
     o->gif_fps = 15;
     o->poster_t = NAN;
     o->title_s = 1.5;
+    o->antialias = ANIM_AA_FXAA;
     o->msaa = 4;
+}
+
+int anim_gl_samples(const anim_opts *o)
+{
+    if (o->antialias != ANIM_AA_MSAA) return 1;
+    return o->msaa > 1 ? o->msaa : 4;
+}
+
+const char *anim_aa_name(const anim_opts *o)
+{
+    if (o->antialias == ANIM_AA_FXAA) return "fxaa";
+    if (o->antialias == ANIM_AA_NONE) return "none";
+    return anim_gl_samples(o) == 2 ? "msaa2" : "msaa4";
 }
 
 void anim_gears_default(anim_gears *g)
@@ -619,6 +634,7 @@ typedef struct pipe {
     int w, h;
     int box[4];            /* where the GL crop goes in the frame */
     int redraw_static;     /* the crop overlaps the overlay: redraw its static layer */
+    int fxaa;              /* filter the crop (aa.h) as it is pasted */
     unsigned char *base;   /* background + static overlay layer, BGRA w x h */
     const anim_opts *o;
     const ovl_data *od;
@@ -716,6 +732,20 @@ static void restore(const pipe_t *p, unsigned char *px, int x0, int y0, int x1, 
     }
 }
 
+/* Pastes the GL crop of slot s into its frame, through the anti-aliasing
+** filter when the crop was rendered for it. */
+static void paste_crop(const pipe_t *p, slot *s)
+{
+    const int *b = p->box;
+    unsigned char *dst = s->px + ((size_t)b[1] * p->w + (size_t)b[0]) * 4;
+    if (p->fxaa) {
+        aa_fxaa(s->crop, (size_t)b[2] * 4, b[2], b[3], 1, dst, (size_t)p->w * 4, NULL);
+        return;
+    }
+    for (int y = 0; y < b[3]; y++)
+        memcpy(dst + (size_t)y * p->w * 4, s->crop + (size_t)y * b[2] * 4, (size_t)b[2] * 4);
+}
+
 /* The frame of slot s: base layer, the GL crop pasted in, the overlay. A
 ** slot's frame starts as a copy of the base (s->fresh == 0); afterwards only
 ** what a frame overwrites is restored: the overlay panels and the crop. */
@@ -723,10 +753,7 @@ static void compose(pipe_t *p, slot *s, const fonts *f)
 {
     if (p->sc) { /* a caller's scene: base, crop, the dynamic layer anywhere */
         memcpy(s->px, p->base, (size_t)p->w * p->h * 4);
-        const int *b = p->box;
-        for (int y = 0; y < b[3]; y++)
-            memcpy(s->px + ((size_t)(b[1] + y) * p->w + (size_t)b[0]) * 4,
-                   s->crop + (size_t)y * b[2] * 4, (size_t)b[2] * 4);
+        paste_crop(p, s);
         cairo_surface_t *cs = cairo_image_surface_create_for_data(s->px, CAIRO_FORMAT_ARGB32,
                                                                   p->w, p->h, p->w * 4);
         cairo_t *cr = cairo_create(cs);
@@ -743,10 +770,7 @@ static void compose(pipe_t *p, slot *s, const fonts *f)
         int e = (int)ceil(ovl_extent(p->h));
         restore(p, s->px, 0, 0, e, p->h);
     }
-    const int *b = p->box;
-    for (int y = 0; y < b[3]; y++)
-        memcpy(s->px + ((size_t)(b[1] + y) * p->w + (size_t)b[0]) * 4,
-               s->crop + (size_t)y * b[2] * 4, (size_t)b[2] * 4);
+    paste_crop(p, s);
     draw_overlay(s->px, p->w, p->h, p->frame_t[s->frame], p->od, f,
                  OVL_DYNAMIC | (p->redraw_static ? OVL_STATIC : 0));
 }
@@ -1446,11 +1470,12 @@ static int run_pipeline(const anim_gears *g, const anim_track *tr, const anim_sc
     renderer r;
     memset(&r, 0, sizeof r);
     p.sc = sc;
+    p.fxaa = o->antialias == ANIM_AA_FXAA;
     if (sc) {
         memcpy(p.box, sc->box, sizeof p.box);
         p.base = make_base_scene(w, h, sc);
     } else {
-        rc = renderer_open(&r, g, tr, w, h, o->msaa > 0 ? o->msaa : 4, e);
+        rc = renderer_open(&r, g, tr, w, h, anim_gl_samples(o), e);
         if (rc != ANIM_OK) {
             pipe_free(&p);
             return rc;
@@ -1543,7 +1568,7 @@ int anim_bench(const anim_gears *g, const anim_track *tr, const anim_opts *o, an
     resolve_opts(g, tr, o, &start, &end, &ts, &spin, e);
     int N = s0.frames, w = o->width, h = o->height;
     renderer r;
-    rc = renderer_open(&r, g, tr, w, h, o->msaa > 0 ? o->msaa : 4, e);
+    rc = renderer_open(&r, g, tr, w, h, anim_gl_samples(o), e);
     if (rc != ANIM_OK) return rc;
     /* the same frames, composed exactly as the pipeline does, then timed
     ** through libpng alone on this one thread */
@@ -1552,6 +1577,7 @@ int anim_bench(const anim_gears *g, const anim_track *tr, const anim_opts *o, an
     p.w = w;
     p.h = h;
     memcpy(p.box, r.box, sizeof p.box);
+    p.fxaa = o->antialias == ANIM_AA_FXAA;
     ovl_data *od = sl_malloc(sizeof *od);
     ovl_build(od, tr, start, end, ts, spin, o->fps);
     p.od = od;

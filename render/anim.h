@@ -107,8 +107,20 @@ typedef struct anim_opts {
     const char *subtitle;/* title card second line (the scenario hash), may be NULL */
     const anim_shift *shifts; /* chapter marks of the MP4 */
     int nshifts;
-    int msaa;            /* GL multisampling 1, 2 or 4 (default 4) */
+    int antialias;       /* ANIM_AA_* (default ANIM_AA_FXAA) */
+    int msaa;            /* samples with ANIM_AA_MSAA: 2 or 4 (default 4) */
 } anim_opts;
+
+/* Anti-aliasing of the GL frames (anim_opts.antialias; README "Animation and
+** video", "Anti-aliasing"): ANIM_AA_FXAA renders one sample per pixel and runs
+** aa.h's edge-directed filter where the frame is composed (worker threads);
+** ANIM_AA_MSAA is llvmpipe's multisampling (anim_opts.msaa samples);
+** ANIM_AA_NONE neither. */
+enum { ANIM_AA_FXAA = 0, ANIM_AA_MSAA = 1, ANIM_AA_NONE = 2 };
+/* GL samples per pixel for o (1 unless ANIM_AA_MSAA). */
+int anim_gl_samples(const anim_opts *o);
+/* "fxaa", "msaa4", "msaa2" or "none". */
+const char *anim_aa_name(const anim_opts *o);
 
 typedef struct anim_stats {
     int frames;

@@ -322,12 +322,14 @@ typedef struct anim_keys {
     double poster_t;
     int has_poster;
     const kv *rec_start, *rec_end, *rec_max, *rec_size, *rec_poster, *rec_video, *rec_signal;
+    const kv *rec_aa, *rec_msaa; /* antialias, msaa: one of them */
     char size_note[256];   /* "rounded to even" note, empty if none */
 } anim_keys;
 
 static const char *ANIM_KEYS = "start, end, fps, time_scale, spin_scale, width, height, size, "
                                "max_frames, max_pixels, video, frames, gif_max_mb, gif_width, "
-                               "gif_fps, poster_t, title_s, crf, preset, encoder, msaa, signal";
+                               "gif_fps, poster_t, title_s, crf, preset, encoder, antialias, msaa, "
+                               "signal";
 
 /* The error for a key of [animation] that is not in ANIM_KEYS: a "did you
 ** mean" for a near miss (as the scenario's own keys get), else the list. */
@@ -527,10 +529,27 @@ static int anim_key(const kvs *k, const kv *r, anim_opts *o, anim_keys *ak, sl_e
         o->crf = (int)v;
         return 0;
     }
-    if (IS("msaa")) {
+    if (IS("msaa") || IS("antialias")) {
+        const kv *other = IS("msaa") ? ak->rec_aa : ak->rec_msaa;
+        if (other)
+            return sl_seterr(e, SL_EXIT_INPUT, "%s: give animation.antialias or animation.msaa, "
+                             "not both (animation.%s at line %d)", where, other->key,
+                             other->line);
+        if (IS("antialias")) {
+            ak->rec_aa = r;
+            if (strcmp(r->val, "fxaa") == 0) o->antialias = ANIM_AA_FXAA;
+            else if (strcmp(r->val, "msaa4") == 0) o->antialias = ANIM_AA_MSAA, o->msaa = 4;
+            else if (strcmp(r->val, "none") == 0) o->antialias = ANIM_AA_NONE;
+            else
+                return sl_seterr(e, SL_EXIT_INPUT, "%s: unknown mode '%s' (fxaa, msaa4 or none)",
+                                 where, r->val);
+            return 0;
+        }
+        ak->rec_msaa = r; /* the older key: GL samples, 1 = no anti-aliasing */
         if (anim_num(k, r, 1, 1, 4, &v, e) != 0) return -1;
         if (v == 3) return sl_seterr(e, SL_EXIT_INPUT, "%s: must be 1, 2 or 4", where);
         o->msaa = (int)v;
+        o->antialias = v > 1 ? ANIM_AA_MSAA : ANIM_AA_NONE;
         return 0;
     }
     if (IS("preset")) {
@@ -1085,7 +1104,9 @@ void anim_doc(sl_buf *out)
         {"gif_max_mb", "8", "MiB", "GIF size cap"},
         {"gif_width", "640", "px", "GIF first-attempt width"},
         {"gif_fps", "15", "1/s", "GIF first-attempt rate"},
-        {"msaa", "4", "-", "GL multisampling 1, 2, 4"},
+        {"antialias", "fxaa", "-", "fxaa (edge filter), msaa4 (llvmpipe 4x multisampling) "
+                                   "or none"},
+        {"msaa", "-", "-", "older form: GL samples 1 (none), 2, 4 (msaa4)"},
         {"signal", "INPUT_rad_s", "-", "transmission runs: the trajectory column of the inset "
                                        "plot (default the input shaft speed)"},
     };

@@ -43,7 +43,9 @@
 **       poster_t      poster.png time [s]  default middle of the first shift
 **       crf, preset, encoder               default 18, veryfast, libx264
 **       gif_max_mb, gif_width, gif_fps     default 8, 640, 15
-**       msaa          1, 2 or 4            default 4
+**       antialias     fxaa | msaa4 | none  default fxaa (README "Anti-aliasing")
+**       msaa          1, 2 or 4            older form of antialias (1: none,
+**                                          2 or 4: multisampling); not both
 **   Unknown keys, duplicates and bad values fail with SL_EXIT_INPUT and
 **   "FILE:LINE: animation.KEY: why"; so does mp4 without its encoder (the
 **   message names the Debian package).

@@ -427,10 +427,7 @@ void scene_default_camera(const gear_layout *L, double face, int w, int h, scene
 
 enum { M_SUN, M_SHAFT, M_P1, M_P2, M_RING, M_BACK, M_PINS, M_FRONT, M_COUNT };
 
-typedef struct gpu_mesh {
-    GLuint vao, vbo, ibo;
-    GLsizei n; /* indices */
-} gpu_mesh;
+typedef scene_gpu gpu_mesh;
 
 struct scene {
     gear_layout L;
@@ -467,27 +464,14 @@ static const char *FS =
     "in vec3 vCol; out vec4 frag; uniform float uAlpha;\n"
     "void main(){ frag = vec4(vCol, uAlpha); }\n";
 
-/* Uploads m into static buffers (vertex + index) and empties m. */
+static void to_pub(const mesh *m, scene_mesh *p);
+
+/* Uploads m into static buffers and empties m (scene_gpu_upload). */
 static void upload(gpu_mesh *g, mesh *m)
 {
-    glGenVertexArrays(1, &g->vao);
-    glGenBuffers(1, &g->vbo);
-    glGenBuffers(1, &g->ibo);
-    glBindVertexArray(g->vao);
-    glBindBuffer(GL_ARRAY_BUFFER, g->vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(m->nv * 6 * sizeof(float)), m->v, GL_STATIC_DRAW);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g->ibo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(m->ni * sizeof(unsigned)), m->idx,
-                 GL_STATIC_DRAW);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), (void *)0);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
-                          (void *)(3 * sizeof(float)));
-    glBindVertexArray(0);
-    g->n = (GLsizei)m->ni;
-    free(m->v);
-    free(m->idx);
+    scene_mesh pm;
+    to_pub(m, &pm);
+    scene_gpu_upload(g, &pm);
     memset(m, 0, sizeof *m);
 }
 
@@ -564,11 +548,7 @@ void scene_free(scene **ps)
 {
     if (!ps || !*ps) return;
     scene *s = *ps;
-    for (int i = 0; i < M_COUNT; i++) {
-        if (s->mesh[i].vbo) glDeleteBuffers(1, &s->mesh[i].vbo);
-        if (s->mesh[i].ibo) glDeleteBuffers(1, &s->mesh[i].ibo);
-        if (s->mesh[i].vao) glDeleteVertexArrays(1, &s->mesh[i].vao);
-    }
+    for (int i = 0; i < M_COUNT; i++) scene_gpu_free(&s->mesh[i]);
     if (s->prog) glDeleteProgram(s->prog);
     free(s);
     *ps = NULL;
@@ -701,6 +681,35 @@ void scene_mesh_free(scene_mesh *pm)
     free(pm->v);
     free(pm->idx);
     memset(pm, 0, sizeof *pm);
+}
+
+void scene_gpu_upload(scene_gpu *g, scene_mesh *m)
+{
+    glGenVertexArrays(1, &g->vao);
+    glGenBuffers(1, &g->vbo);
+    glGenBuffers(1, &g->ibo);
+    glBindVertexArray(g->vao);
+    glBindBuffer(GL_ARRAY_BUFFER, g->vbo);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(m->nv * 6 * sizeof(float)), m->v, GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g->ibo);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(m->ni * sizeof(unsigned)), m->idx,
+                 GL_STATIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), (void *)0);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+                          (void *)(3 * sizeof(float)));
+    glBindVertexArray(0);
+    g->n = (int)m->ni;
+    scene_mesh_free(m);
+}
+
+void scene_gpu_free(scene_gpu *g)
+{
+    if (g->vbo) glDeleteBuffers(1, &g->vbo);
+    if (g->ibo) glDeleteBuffers(1, &g->ibo);
+    if (g->vao) glDeleteVertexArrays(1, &g->vao);
+    memset(g, 0, sizeof *g);
 }
 
 void scene_shaders(const char **vs, const char **fs)

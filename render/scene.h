@@ -114,6 +114,15 @@ void scene_mesh_cylinder(scene_mesh *m, double cx, double cy, double r, double z
 /* Annulus plate r0 < r1 from z0 to z1 (walls and the +z face), n segments. */
 void scene_mesh_annulus(scene_mesh *m, double r0, double r1, double z0, double z1, int n);
 void scene_mesh_free(scene_mesh *m);
+/* A mesh in GL buffers (names are GLuint, the count a GLsizei): vertex array,
+** vertex and index buffers, number of indices. scene_gpu_upload puts m into
+** static buffers and empties m; scene_gpu_free deletes them (zeroed g: no-op). */
+typedef struct scene_gpu {
+    unsigned vao, vbo, ibo;
+    int n;
+} scene_gpu;
+void scene_gpu_upload(scene_gpu *g, scene_mesh *m);
+void scene_gpu_free(scene_gpu *g);
 /* The GLSL 3.30 sources of scene_draw's per-vertex Blinn-Phong program
 ** (uniforms uMVP, uModel, uColor, uEye, uSpec, uAlpha; static strings). */
 void scene_shaders(const char **vs, const char **fs);

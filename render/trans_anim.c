@@ -711,7 +711,7 @@ int tranim_render(tranim *a, const anim_opts *o, const double *shift_ends, anim_
     double pad = 0.08 * (hi - lo) + 1e-9 + 0.02 * fabs(hi);
     a->chart_lo = lo - pad;
     a->chart_hi = hi + pad;
-    a->gl = trgl_create(a->t, a->box[2], a->box[3], o->msaa > 0 ? o->msaa : 4, e);
+    a->gl = trgl_create(a->t, a->box[2], a->box[3], anim_gl_samples(o), e);
     if (!a->gl) return ANIM_ERR_GL;
     a->ncell = trgl_ncells(a->gl);
     for (int c = 0; c < a->ncell; c++)

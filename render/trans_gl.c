@@ -32,10 +32,7 @@
 #define NPLATE 96
 #define NCELLS (2 * TR_MAX_SETS)
 
-typedef struct gpu {
-    GLuint vao, vbo, ibo;
-    GLsizei n;
-} gpu;
+typedef scene_gpu gpu;
 
 typedef struct cell {
     int set, rear;
@@ -214,34 +211,11 @@ static void cell_layout(cell *c, const tr_gearset *G)
 ** Meshes
 ** ===================================================================== */
 
+/* scene.c's upload, counting the triangles drawn (copies instances). */
 static void upload(gpu *g, scene_mesh *m, size_t *tris, int copies)
 {
-    glGenVertexArrays(1, &g->vao);
-    glGenBuffers(1, &g->vbo);
-    glGenBuffers(1, &g->ibo);
-    glBindVertexArray(g->vao);
-    glBindBuffer(GL_ARRAY_BUFFER, g->vbo);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(m->nv * 6 * sizeof(float)), m->v, GL_STATIC_DRAW);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g->ibo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, (GLsizeiptr)(m->ni * sizeof(unsigned)), m->idx,
-                 GL_STATIC_DRAW);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), (void *)0);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
-                          (void *)(3 * sizeof(float)));
-    glBindVertexArray(0);
-    g->n = (GLsizei)m->ni;
     *tris += m->ni / 3 * (size_t)copies;
-    scene_mesh_free(m);
-}
-
-static void gpu_free(gpu *g)
-{
-    if (g->vbo) glDeleteBuffers(1, &g->vbo);
-    if (g->ibo) glDeleteBuffers(1, &g->ibo);
-    if (g->vao) glDeleteVertexArrays(1, &g->vao);
-    memset(g, 0, sizeof *g);
+    scene_gpu_upload(g, m);
 }
 
 /* The outer sizes of cell c (for the camera fit, before any mesh): the rim,
@@ -524,7 +498,7 @@ void trgl_free(trgl **pg)
             cell *c = &T->c[i];
             gpu *all[] = {&c->sun, &c->shaft, &c->pl[0], &c->pl[1], &c->ring, &c->back,
                           &c->pins, &c->front};
-            for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) gpu_free(all[k]);
+            for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) scene_gpu_free(all[k]);
         }
         if (T->prog) glDeleteProgram(T->prog);
         glr_free(&T->gl);
@@ -663,10 +637,9 @@ int trgl_draw(trgl *T, const trgl_pose *P, unsigned char *px, sl_err *e)
     glDisable(GL_CULL_FACE);
     glBindVertexArray(0);
     glViewport(0, 0, T->w, T->h);
-    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_TRUE);
-    glClearColor(0, 0, 0, 1);
-    glClear(GL_COLOR_BUFFER_BIT);
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    /* the translucent plates leave alpha below 1: glr_read's resolve writes
+    ** opaque pixels (the colour-masked clear that was here was a full pass
+    ** over every sample, as scene.c found) */
     GLenum err = glGetError();
     if (err != GL_NO_ERROR)
         return sl_seterr(e, SL_ERR_UNAVAILABLE, "transmission scene: GL error 0x%x", err);

@@ -29,6 +29,7 @@
 #include <unistd.h>
 #include <webp/demux.h>
 
+#include "aa.h"
 #include "anim.h"
 #include "gear.h"
 #include "glr.h"
@@ -259,6 +260,117 @@ static void test_crop_render(void **state)
     free(crop);
 }
 
+/* ---- anti-aliasing (aa.h) ---- */
+
+static double rms_rgb(const unsigned char *a, const unsigned char *b, size_t n)
+{
+    double s = 0;
+    for (size_t i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) {
+            double d = (double)a[4 * i + c] - b[4 * i + c];
+            s += d * d;
+        }
+    return sqrt(s / (3.0 * n));
+}
+
+/* A shallow straight edge drawn by pixel centres (stairs) comes out closer to
+** its exact area coverage; flat pixels and alpha are left as they were. */
+static void test_aa_filter(void **state)
+{
+    (void)state;
+    const int w = 96, h = 48;
+    const size_t n = (size_t)w * h;
+    unsigned char *bin = malloc(n * 4), *cov = malloc(n * 4), *out = malloc(n * 4);
+    const double in[3] = {40, 180, 200}, ou[3] = {40, 30, 30}; /* BGR */
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            int k = 0; /* 16 x 16 sub-samples under the line y = 0.23 x + 12 */
+            for (int j = 0; j < 16; j++)
+                for (int i = 0; i < 16; i++)
+                    k += y + (j + 0.5) / 16 > 0.23 * (x + (i + 0.5) / 16) + 12;
+            int c0 = y + 0.5 > 0.23 * (x + 0.5) + 12;
+            for (int c = 0; c < 3; c++) {
+                bin[4 * ((size_t)y * w + x) + c] = (unsigned char)(c0 ? in[c] : ou[c]);
+                cov[4 * ((size_t)y * w + x) + c] =
+                    (unsigned char)lrint((k * in[c] + (256 - k) * ou[c]) / 256);
+            }
+            bin[4 * ((size_t)y * w + x) + 3] = cov[4 * ((size_t)y * w + x) + 3] = 77;
+        }
+    aa_fxaa(bin, (size_t)w * 4, w, h, 1, out, (size_t)w * 4, NULL);
+    double rb = rms_rgb(bin, cov, n), rf = rms_rgb(out, cov, n);
+    if (!(rf < 0.6 * rb)) fail_msg("stairs RMS %.3f, filtered %.3f (want < 0.6x)", rb, rf);
+    for (size_t i = 0; i < n; i++) assert_int_equal(out[4 * i + 3], 77);
+    /* the flat corners are copied exactly */
+    assert_memory_equal(out, bin, 4 * 8);
+    assert_memory_equal(out + 4 * (n - 8), bin + 4 * (n - 8), 4 * 8);
+    /* a flat image is unchanged */
+    memset(bin, 90, n * 4);
+    aa_fxaa(bin, (size_t)w * 4, w, h, 1, out, (size_t)w * 4, NULL);
+    assert_memory_equal(out, bin, n * 4);
+    free(bin);
+    free(cov);
+    free(out);
+}
+
+/* The gear region at 640x360 against a 64-sample reference (4x multisampled
+** at 4x the size, box-downsampled): the filtered single-sampled render is at
+** least 2 dB closer than the unfiltered one, and multisampling closer still
+** (bench/anim_quality measures the animation's own size). */
+static void test_aa_scene_quality(void **state)
+{
+    (void)state;
+    const int W = 640, H = 360, SS = 4;
+    sl_err e = {0};
+    gear_set_spec gs = {.zs = 54, .zp1 = 21, .zp2 = 19, .zr = 108, .nplanets = 3, .m = 2e-3,
+                        .alpha = 20 * M_PI / 180, .thin = 0.04};
+    gear_layout L;
+    assert_int_equal(gear_layout_compute(&gs, &L, NULL), GEAR_OK);
+    scene_camera cam, cc;
+    scene_default_camera(&L, 0.03, W, H, &cam);
+    int box[4];
+    assert_int_equal(scene_bounds(&L, 0.03, &cam, W, H, box), 0);
+    scene_camera_crop(&cam, W, H, box, &cc);
+    const int w = box[2], h = box[3];
+    const size_t n = (size_t)w * h;
+    gear_angles a;
+    gear_angles_rigid(&L, 0.48, 0.18, &a);
+    unsigned char *img[3];
+    const int cw[3] = {w * SS, w, w}, ch[3] = {h * SS, h, h}, ns[3] = {4, 1, 4};
+    for (int m = 0; m < 3; m++) {
+        img[m] = malloc((size_t)cw[m] * ch[m] * 4);
+        glr_ctx *c = glr_create(GLR_BACKEND_AUTO, cw[m], ch[m], ns[m], &e);
+        if (!c) fail_msg("%s", e.msg);
+        scene *s = scene_create(&L, 0.03, 2, &e);
+        if (!s) fail_msg("%s", e.msg);
+        assert_int_equal(glr_begin(c), GLR_OK);
+        assert_int_equal(scene_draw(s, &cc, &a, cw[m], ch[m], &e), SCENE_OK);
+        assert_int_equal(glr_read(c, GLR_BGRA, img[m], (size_t)cw[m] * 4, &e), GLR_OK);
+        scene_free(&s);
+        glr_free(&c);
+    }
+    unsigned char *ref = malloc(n * 4), *fx = malloc(n * 4);
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++)
+            for (int c = 0; c < 4; c++) {
+                int sum = 0;
+                for (int j = 0; j < SS; j++)
+                    for (int i = 0; i < SS; i++)
+                        sum += img[0][(((size_t)y * SS + j) * w * SS + x * SS + i) * 4 + c];
+                ref[((size_t)y * w + x) * 4 + c] = (unsigned char)((sum + 8) / 16);
+            }
+    aa_fxaa(img[1], (size_t)w * 4, w, h, 1, fx, (size_t)w * 4, NULL);
+    double p_none = 20 * log10(255 / rms_rgb(img[1], ref, n));
+    double p_fx = 20 * log10(255 / rms_rgb(fx, ref, n));
+    double p_ms = 20 * log10(255 / rms_rgb(img[2], ref, n));
+    fprintf(stderr, "aa PSNR vs reference: none %.2f, fxaa %.2f, msaa4 %.2f dB\n", p_none, p_fx,
+            p_ms);
+    if (!(p_fx >= p_none + 2.0)) fail_msg("fxaa %.2f dB, none %.2f dB", p_fx, p_none);
+    assert_true(p_ms > p_fx);
+    for (int m = 0; m < 3; m++) free(img[m]);
+    free(ref);
+    free(fx);
+}
+
 /* ---- the pipeline ---- */
 
 static char *tmpdir(void)
@@ -381,6 +493,8 @@ int main(void)
         cmocka_unit_test(test_camera_pose),
         cmocka_unit_test(test_golden_render),
         cmocka_unit_test(test_crop_render),
+        cmocka_unit_test(test_aa_filter),
+        cmocka_unit_test(test_aa_scene_quality),
         cmocka_unit_test(test_pipeline),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

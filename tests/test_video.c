@@ -446,6 +446,12 @@ static void test_bad_input(void **state)
     expect_error("[animation]\npreset = fastest\n", "animation.preset: unknown x264 preset");
     expect_error("[animation]\ngif_max_mb = 0\n", "animation.gif_max_mb: 0 is outside");
     expect_error("[animation]\ntitle_s = -1\n", "animation.title_s: -1 is outside [0, 10]");
+    expect_error("[animation]\nantialias = smaa\n",
+                 "scenario.ini:7: animation.antialias: unknown mode 'smaa' (fxaa, msaa4 or none)");
+    expect_error("[animation]\nmsaa = 4\nantialias = fxaa\n",
+                 "scenario.ini:8: animation.antialias: give animation.antialias or "
+                 "animation.msaa, not both (animation.msaa at line 7)");
+    expect_error("[animation]\nmsaa = 3\n", "scenario.ini:7: animation.msaa: must be 1, 2 or 4");
 }
 
 static void test_odd_size_rounds(void **state)
