@@ -371,6 +371,85 @@ static void test_aa_scene_quality(void **state)
     free(fx);
 }
 
+static unsigned char *read_rgb(const char *path, int w, int h)
+{
+    png_image img;
+    memset(&img, 0, sizeof img);
+    img.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&img, path)) fail_msg("cannot read %s", path);
+    assert_int_equal(img.width, w);
+    assert_int_equal(img.height, h);
+    img.format = PNG_FORMAT_RGB;
+    unsigned char *px = malloc((size_t)w * h * 3);
+    assert_true(png_image_finish_read(&img, NULL, px, w * 3, NULL));
+    return px;
+}
+
+static char *tmpdir(void);
+static void rm_rf(const char *dir);
+
+/* The filter works on the GL crop before the overlay is drawn: frames made
+** with fxaa and with none are identical outside scene_bounds' rectangle (the
+** Pango/Cairo overlay, the background) and differ inside it. */
+static void test_aa_overlay_untouched(void **state)
+{
+    (void)state;
+    const int w = 640, h = 360;
+    anim_gears g;
+    anim_gears_default(&g);
+    anim_synth s;
+    anim_synth_upshift(&s, &g, 14, 0.005, 10, 2);
+    char *dir[2];
+    for (int m = 0; m < 2; m++) {
+        dir[m] = tmpdir();
+        anim_opts o;
+        anim_opts_default(&o);
+        o.start = 9.5;
+        o.end = 9.8;
+        o.fps = 10;
+        o.time_scale = 1;
+        o.width = w;
+        o.height = h;
+        o.outputs = 0;
+        o.quiet = 1;
+        o.outdir = dir[m];
+        o.antialias = m ? ANIM_AA_NONE : ANIM_AA_FXAA;
+        sl_err e = {0};
+        if (anim_render(&g, &s.track, &o, NULL, &e) != ANIM_OK) fail_msg("%s", e.msg);
+    }
+    gear_set_spec gs = {.zs = 54, .zp1 = 21, .zp2 = 19, .zr = 108, .nplanets = 3, .m = 2e-3,
+                        .alpha = 20 * M_PI / 180, .thin = 0.04};
+    gear_layout L;
+    assert_int_equal(gear_layout_compute(&gs, &L, NULL), GEAR_OK);
+    scene_camera cam;
+    scene_default_camera(&L, g.face_m, w, h, &cam);
+    int box[4];
+    assert_int_equal(scene_bounds(&L, g.face_m, &cam, w, h, box), 0);
+    char p0[600], p1[600];
+    snprintf(p0, sizeof p0, "%s/frames/frame_0002.png", dir[0]);
+    snprintf(p1, sizeof p1, "%s/frames/frame_0002.png", dir[1]);
+    unsigned char *a = read_rgb(p0, w, h), *b = read_rgb(p1, w, h);
+    size_t out_diff = 0, in_diff = 0;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            int in = x >= box[0] && x < box[0] + box[2] && y >= box[1] && y < box[1] + box[3];
+            int d = memcmp(a + ((size_t)y * w + x) * 3, b + ((size_t)y * w + x) * 3, 3) != 0;
+            if (in) in_diff += d;
+            else out_diff += d;
+        }
+    fprintf(stderr, "aa overlay: %zu pixels differ inside the GL rectangle, %zu outside\n",
+            in_diff, out_diff);
+    assert_int_equal(out_diff, 0);
+    assert_true(in_diff > 1000);
+    free(a);
+    free(b);
+    for (int m = 0; m < 2; m++) {
+        rm_rf(dir[m]);
+        free(dir[m]);
+    }
+    anim_synth_free(&s);
+}
+
 /* ---- the pipeline ---- */
 
 static char *tmpdir(void)
@@ -495,6 +574,7 @@ int main(void)
         cmocka_unit_test(test_crop_render),
         cmocka_unit_test(test_aa_filter),
         cmocka_unit_test(test_aa_scene_quality),
+        cmocka_unit_test(test_aa_overlay_untouched),
         cmocka_unit_test(test_pipeline),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
