@@ -48,7 +48,7 @@ static int prepare(const cli_args *a, const scenario *s, const char *out)
     }
     /* a bad [animation] key fails before the cases run, naming the scenario's
     ** own file and line (not the copy the animation step reads later) */
-    if (!a->no_anim && anim_check_scenario(s, &e) != 0) {
+    if (!a->no_anim && anim_check_scenario(s, NULL, 0, &e) != 0) {
         fprintf(stderr, "shiftlab: %s\n", e.msg);
         return SL_EXIT_INPUT;
     }

@@ -63,7 +63,10 @@ int cli_check_draw(const scenario *s, sl_err *e)
     int nfail = 0, nfigs = 0;
     if (report_limits(s, NULL, &nfail, e) < 0) return -1;
     if (fig_check(s, &nfigs, e) != 0) return -1;
-    return anim_check_scenario(s, e);
+    char note[300];
+    if (anim_check_scenario(s, note, sizeof note, e) != 0) return -1;
+    if (note[0]) fprintf(stderr, "shiftlab: note: %s\n", note);
+    return 0;
 }
 
 

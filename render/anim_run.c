@@ -22,6 +22,7 @@
 #include "rundir.h"
 #include "trans.h"
 #include "trans_anim.h"
+#include "trans_run.h"
 #include "video.h"
 
 #ifndef M_PI
@@ -385,9 +386,14 @@ static int apply_size(const char *where, const char *text, long w, long h, anim_
         return sl_seterr(e, SL_EXIT_INPUT, "%s: '%s' must be WxH within 64x36 .. 7680x4320 "
                          "(e.g. 1280x720, 1920x1080, 3840x2160)", where, text);
     long rw = w + (w & 1), rh = h + (h & 1);
-    if (rw != w || rh != h)
-        snprintf(ak->size_note, sizeof ak->size_note, "%s: %ldx%ld rounded to %ldx%ld "
-                 "(H.264 yuv420p needs an even width and height)", where, w, h, rw, rh);
+    if (rw != w || rh != h) {
+        /* a --set key is at line 0 of "--set" (as its errors say: "--set KEY") */
+        const char *wh = where;
+        if (strncmp(wh, "--set:0: ", 9) == 0) wh += 9;
+        snprintf(ak->size_note, sizeof ak->size_note, "%s%s: %ldx%ld rounded to %ldx%ld "
+                 "(H.264 yuv420p needs an even width and height)", wh == where ? "" : "--set ",
+                 wh, w, h, rw, rh);
+    }
     o->width = (int)rw;
     o->height = (int)rh;
     return 0;
@@ -998,8 +1004,9 @@ done:
 ** Validation only (`shiftlab check`)
 ** ===================================================================== */
 
-int anim_check_scenario(const scenario *s, sl_err *e)
+int anim_check_scenario(const scenario *s, char *note, size_t nnote, sl_err *e)
 {
+    if (note && nnote) note[0] = 0;
     if (sc_get(s, "model", "netlist", NULL)) return 0; /* netlist runs are not animated */
     kvs k = {0};
     for (int i = 0; i < s->nkv; i++) {
@@ -1047,6 +1054,16 @@ int anim_check_scenario(const scenario *s, sl_err *e)
         rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: animation.signal: the study's gear-set "
                        "animation plots the output speed; signal chooses the inset plot of a "
                        "transmission run", k.file, ak.rec_signal->line);
+    if (rc == 0 && ak.rec_signal && s->trans && ak.rec_signal->val[0]) {
+        /* the columns a run of this description writes (trun_columns) */
+        char **names = NULL, where[300];
+        int n = 0;
+        trun_columns(s->trans, &names, &n);
+        snprintf(where, sizeof where, "%s:%d", k.file, ak.rec_signal->line);
+        if (tranim_find_column(names, n, ak.rec_signal->val, where, e) < 0) rc = -1;
+        trun_columns_free(&names, &n);
+    }
+    if (rc == 0 && note && nnote) snprintf(note, nnote, "%s", ak.size_note);
     if (rc == 0 && we > ws) {
         double ts = ao.time_scale > 0 ? ao.time_scale
                     : s->trans ? anim_default_time_scale(ws, we, nsh) : (we - ws) / 10.0;

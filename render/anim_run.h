@@ -77,9 +77,12 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
                   anim_stats *st, sl_err *e);
 
 /* Validates s's [animation] keys (types, ranges, the frame count of the
-** default window against animation.max_frames) as anim_from_run will, before
-** any run (`shiftlab check`). 0 or -1 with e (file:line). */
-int anim_check_scenario(const scenario *s, sl_err *e);
+** default window against animation.max_frames, a transmission's
+** animation.signal against the columns its run writes) as anim_from_run
+** will, before any run (`shiftlab check`). note (may be NULL) gets the note
+** anim_from_run prints for an odd animation.size ("" if none). 0 or -1 with
+** e (file:line). */
+int anim_check_scenario(const scenario *s, char *note, size_t nnote, sl_err *e);
 
 /* Appends one line per [animation] key (section, key, default, unit,
 ** meaning; the layout of sc_doc) for `shiftlab check --keys`. */

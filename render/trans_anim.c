@@ -250,25 +250,30 @@ void tranim_time_range(const tranim *a, double *t0, double *t1)
     *t1 = a->tm[a->n - 1];
 }
 
+int tranim_find_column(char *const *names, int n, const char *nm, const char *where, sl_err *e)
+{
+    for (int c = 0; c < n; c++)
+        if (strcmp(names[c], nm) == 0) return c;
+    const char *best = NULL;
+    int bd = 1 << 30;
+    for (int c = 0; c < n; c++) {
+        int d = sl_edit_distance(nm, names[c]);
+        if (d < bd) bd = d, best = names[c];
+    }
+    if (best && bd <= (int)strlen(nm) / 3 + 1)
+        return sl_seterr(e, SL_EXIT_INPUT, "%s: animation.signal: no column %s in the "
+                         "trajectory (did you mean %s?)", where, nm, best);
+    return sl_seterr(e, SL_EXIT_INPUT, "%s: animation.signal: no column %s in the "
+                     "trajectory (e.g. %s, output_torque_Nm)", where, nm,
+                     n > 2 ? names[2] : "time_s");
+}
+
 int tranim_set_signal(tranim *a, const char *column_name, const char *where, sl_err *e)
 {
     char nm[160];
     if (column_name && *column_name) snprintf(nm, sizeof nm, "%s", column_name);
     else snprintf(nm, sizeof nm, "%s_rad_s", a->t->shaft[a->t->input].name);
-    if (sl_table_col(&a->T, nm) < 0) {
-        const char *best = NULL;
-        int bd = 1 << 30;
-        for (int c = 0; c < (int)a->T.ncols; c++) {
-            int d = sl_edit_distance(nm, a->T.names[c]);
-            if (d < bd) bd = d, best = a->T.names[c];
-        }
-        if (best && bd <= (int)strlen(nm) / 3 + 1)
-            return sl_seterr(e, SL_EXIT_INPUT, "%s: animation.signal: no column %s in the "
-                             "trajectory (did you mean %s?)", where, nm, best);
-        return sl_seterr(e, SL_EXIT_INPUT, "%s: animation.signal: no column %s in the "
-                         "trajectory (e.g. %s, output_torque_Nm)", where, nm,
-                         a->T.ncols > 2 ? a->T.names[2] : "time_s");
-    }
+    if (tranim_find_column(a->T.names, (int)a->T.ncols, nm, where, e) < 0) return -1;
     double *v = column(a, where, nm, e);
     if (!v) return -1;
     free(a->sig);

@@ -41,6 +41,10 @@ void tranim_time_range(const tranim *a, double *t0, double *t1);
 ** -1 with e naming the column (and the nearest existing one) when absent. */
 int tranim_set_signal(tranim *a, const char *column, const char *where, sl_err *e);
 
+/* Index of column nm in names[0..n-1], or -1 with e ("WHERE: animation.signal:
+** no column NM in the trajectory", with the nearest name as a did-you-mean). */
+int tranim_find_column(char *const *names, int n, const char *nm, const char *where, sl_err *e);
+
 /* The automatic spin scale of the window (the fastest tooth of any wheel
 ** moves at most a quarter pitch per frame; 1, 2 or 5 x 10^k), as anim.c's. */
 double tranim_auto_spin(const tranim *a, double start, double end, double fps,

@@ -401,6 +401,17 @@ static void test_bad_signal(void **state)
         fail_msg("unexpected: %s", out);
     if (!strstr(out, "scenario.ini:")) fail_msg("no file:line: %s", out);
     free(out);
+    /* check finds it before any run, against the columns the run will write */
+    out = tu_out("%s check scenarios/transmissions/zf8hp.ini --set animation.signal=output_torqe_Nm "
+                 "2>&1; echo rc=$?", tu_tool());
+    if (!strstr(out, "shiftlab: --set animation.signal: no column output_torqe_Nm in the "
+                     "trajectory (did you mean output_torque_Nm?)") || !strstr(out, "rc=2"))
+        fail_msg("check: %s", out);
+    free(out);
+    out = tu_out("%s check scenarios/transmissions/zf8hp.ini --set animation.signal=C.slip_rad_s "
+                 ">/dev/null 2>&1; echo rc=$?", tu_tool());
+    if (!strstr(out, "rc=0")) fail_msg("check of an existing column: %s", out);
+    free(out);
     out = tu_out("%s check scenarios/baseline.ini --set animation.signal=output_rad_s 2>&1; "
                  "echo rc=$?", tu_tool());
     if (!strstr(out, "animation.signal: the study's gear-set animation plots the output speed") ||

@@ -484,6 +484,13 @@ static void test_odd_size_rounds(void **state)
     assert_string_equal(tu_probe_val(out, "width"), "322");
     assert_string_equal(tu_probe_val(out, "height"), "182");
     free(out);
+    /* check says it before any run, naming the key (a --set key as --set) */
+    out = tu_out("%s check scenarios/baseline.ini --set animation.size=641x361 2>&1; echo rc=$?",
+                 tu_tool());
+    if (!strstr(out, "shiftlab: note: --set animation.size: 641x361 rounded to 642x362") ||
+        !strstr(out, "rc=0"))
+        fail_msg("check: %s", out);
+    free(out);
     /* bad --size and a missing encoder: exit 2 with the message */
     rc = tu_sh("%s animate '%s' --size 12x12 --quiet 2>'%s/err.txt'", tu_tool(), dir, dir);
     assert_int_equal(rc, 2);
