@@ -2,22 +2,29 @@
 ** cmd_report.c -- `shiftlab report SCENARIO`: runs the scenario, then draws
 ** the figures, the animation and the baseline comparison into the run
 ** directory and writes index.html last (render/report.c adds the model
-** views). Phases: prepare, run, figures and animation (the animation on a
-** thread of its own beside the figures, the baseline comparison and the
-** transmission pages: it is most of the report's time), write, verdict.
-** Without --quiet the wall time of each phase is printed.
+** views). Phases: prepare, run, then the animation in a process of its own
+** (forked as soon as the cases are solved, while this process has one
+** thread: it is most of the report's time) beside the figures, the baseline
+** comparison, the page's data and report.png; then index.html and the other
+** outputs, verdict. Without --quiet the wall and CPU time of each phase is
+** printed.
 */
-#include <pthread.h>
+#include <errno.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "rundir.h"
 #include "anim_run.h"
 #include "compare.h"
 #include "figures.h"
+#include "forkguard.h"
 #include "refresult.h"
 #include "netrun.h"
 #include "report.h"
@@ -89,6 +96,22 @@ static int figures(const cli_args *a, const scenario *s, const char *out, report
     return SL_EXIT_OK;
 }
 
+/* The report's frame size when neither --size nor the scenario's
+** animation.size (or width/height) sets one. The page shows the video 640 CSS
+** px wide and the contact sheet (four frames across, each a quarter of the
+** frame's width) 960 px wide; `shiftlab animate` keeps its 1280x720 for
+** slides. README, "Animation in the report", says what this costs in picture. */
+#define REPORT_ANIM_SIZE "960x540"
+
+static const char *report_anim_size(const cli_args *a, const scenario *s)
+{
+    if (a->size) return a->size;
+    static const char *keys[3] = {"size", "width", "height"};
+    for (int i = 0; i < 3; i++)
+        if (sc_get(s, "animation", keys[i], NULL)) return NULL; /* the scenario's own */
+    return REPORT_ANIM_SIZE;
+}
+
 /* Animates the baseline (or first ok) case. A machine that cannot draw it
 ** gives a report without it and a warning; bad input stops the report. */
 static int animation(const cli_args *a, const scenario *s, int nok, const char *out,
@@ -110,7 +133,7 @@ static int animation(const cli_args *a, const scenario *s, int nok, const char *
     }
     anim_run_opts ao = {0};
     ao.quiet = a->quiet;
-    ao.size = a->size;
+    ao.size = report_anim_size(a, s);
     static anim_stats st; /* in->anim_gif_choice and anim_size_note point into it */
     memset(&st, 0, sizeof st);
     sl_err e = {0};
@@ -143,28 +166,160 @@ static int animation(const cli_args *a, const scenario *s, int nok, const char *
     return SL_EXIT_OK;
 }
 
-/* The animation phase on its own thread (anim_from_run renders on the
-** calling thread, which then owns the GL context). Fields of report_in it
-** fills (anim_*) are its own; the figures fill others. */
-typedef struct anim_job {
-    const cli_args *a;
-    const scenario *s;
-    int nok;
-    const char *out;
-    report_in *in;
-    char *note;
-    size_t n;
-    int code;
-    double wall_s;
-} anim_job;
-
-static void *anim_thread(void *arg)
+/* Will animation() render anything (else it only writes the note)? */
+static int anim_renders(const cli_args *a, const scenario *s, int nok)
 {
-    anim_job *j = arg;
+    if (a->no_anim || nok == 0) return 0;
+    char *nl = netrun_netlist_path(s);
+    free(nl);
+    return nl == NULL;
+}
+
+/* The animation in a process of its own: forked right after the run, while
+** this process has one thread (sl_fork checks it), so that it overlaps the
+** figures (whose workers are forked too), the baseline comparison, the
+** page's data and report.png. What it fills of report_in comes back through
+** a pipe as anim_msg; the strings then live in the anim_proc. */
+typedef struct anim_msg {
+    int code;     /* animation()'s exit code */
+    int outputs;  /* ANIM_MSG_* */
+    int frames, width, height, chapters;
+    double time_scale, spin_scale, mp4_mb, title_s, wall_s;
+    char gif_choice[320], size_note[256], note[1400];
+} anim_msg;
+
+enum { ANIM_MSG_WEBP = 1, ANIM_MSG_MP4 = 2, ANIM_MSG_GIF = 4, ANIM_MSG_SHEET = 8 };
+
+typedef struct anim_proc {
+    pid_t pid;  /* > 0: the process runs; 0: done here (or nothing to render) */
+    int fd;
+    double t0, cpu_s; /* start (wall); the process's CPU (user + sys), once reaped */
+    anim_msg m;
+} anim_proc;
+
+static void msg_from_in(anim_msg *m, const report_in *in)
+{
+    m->outputs = (in->anim_webp ? ANIM_MSG_WEBP : 0) | (in->anim_mp4 ? ANIM_MSG_MP4 : 0) |
+                 (in->anim_gif ? ANIM_MSG_GIF : 0) | (in->anim_sheet ? ANIM_MSG_SHEET : 0);
+    m->frames = in->anim_frames;
+    m->width = in->anim_width;
+    m->height = in->anim_height;
+    m->chapters = in->anim_chapters;
+    m->time_scale = in->anim_time_scale;
+    m->spin_scale = in->anim_spin_scale;
+    m->mp4_mb = in->anim_mp4_mb;
+    m->title_s = in->anim_title_s;
+    snprintf(m->gif_choice, sizeof m->gif_choice, "%s", in->anim_gif_choice ? in->anim_gif_choice : "");
+    snprintf(m->size_note, sizeof m->size_note, "%s", in->anim_size_note ? in->anim_size_note : "");
+}
+
+static void in_from_msg(report_in *in, const anim_msg *m)
+{
+    in->anim_webp = m->outputs & ANIM_MSG_WEBP ? "animation/gearset.webp" : NULL;
+    in->anim_mp4 = m->outputs & ANIM_MSG_MP4 ? "animation/gearset.mp4" : NULL;
+    in->anim_poster = m->outputs & ANIM_MSG_MP4 ? "animation/poster.png" : NULL;
+    in->anim_gif = m->outputs & ANIM_MSG_GIF ? "animation/gearset.gif" : NULL;
+    in->anim_sheet = m->outputs & ANIM_MSG_SHEET ? "animation/contact_sheet.png" : NULL;
+    in->anim_frames = m->frames;
+    in->anim_width = m->width;
+    in->anim_height = m->height;
+    in->anim_chapters = m->chapters;
+    in->anim_time_scale = m->time_scale;
+    in->anim_spin_scale = m->spin_scale;
+    in->anim_mp4_mb = m->mp4_mb;
+    in->anim_title_s = m->title_s;
+    in->anim_gif_choice = m->gif_choice[0] ? m->gif_choice : NULL;
+    in->anim_size_note = m->size_note;
+    in->anim_note = m->note;
+}
+
+/* Runs animation() here, into p->m. */
+static void anim_here(const cli_args *a, const scenario *s, int nok, const char *out,
+                      anim_proc *p)
+{
+    report_in tmp = {0};
     double t0 = sl_wall_time();
-    j->code = animation(j->a, j->s, j->nok, j->out, j->in, j->note, j->n);
-    j->wall_s = sl_wall_time() - t0;
-    return NULL;
+    p->m.code = animation(a, s, nok, out, &tmp, p->m.note, sizeof p->m.note);
+    p->m.wall_s = sl_wall_time() - t0;
+    msg_from_in(&p->m, &tmp);
+}
+
+static void anim_start(const cli_args *a, const scenario *s, int nok, const char *out,
+                       anim_proc *p)
+{
+    memset(p, 0, sizeof *p);
+    p->fd = -1;
+    p->t0 = sl_wall_time();
+    int pfd[2];
+    if (anim_renders(a, s, nok) && pipe(pfd) == 0) {
+        p->pid = sl_fork("report: animation process");
+        if (p->pid == 0) {
+            close(pfd[0]);
+            anim_here(a, s, nok, out, p);
+            const char *b = (const char *)&p->m;
+            size_t left = sizeof p->m;
+            while (left > 0) {
+                ssize_t w = write(pfd[1], b, left);
+                if (w < 0 && errno == EINTR) continue;
+                if (w <= 0) _exit(1);
+                b += w;
+                left -= (size_t)w;
+            }
+            _exit(0); /* no atexit handlers, no stdio of the parent's flushed twice */
+        }
+        close(pfd[1]);
+        if (p->pid > 0) {
+            p->fd = pfd[0];
+            return;
+        }
+        close(pfd[0]);
+        p->pid = 0; /* no process: rendered here, after the run */
+    }
+    anim_here(a, s, nok, out, p);
+}
+
+/* Waits for the animation process and fills in from it. Returns its exit
+** code; a process that died without its result fails the report (2). */
+static int anim_finish(anim_proc *p, report_in *in)
+{
+    int code = p->m.code;
+    if (p->pid > 0) {
+        char *b = (char *)&p->m;
+        size_t got = 0;
+        while (got < sizeof p->m) {
+            ssize_t r = read(p->fd, b + got, sizeof p->m - got);
+            if (r < 0 && errno == EINTR) continue;
+            if (r <= 0) break;
+            got += (size_t)r;
+        }
+        close(p->fd);
+        int st = 0;
+        struct rusage ru;
+        memset(&ru, 0, sizeof ru);
+        pid_t w;
+        do
+            w = wait4(p->pid, &st, 0, &ru);
+        while (w < 0 && errno == EINTR);
+        p->cpu_s = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+                   (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+        p->pid = 0;
+        if (w < 0 || got != sizeof p->m || !WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+            if (w > 0 && WIFSIGNALED(st))
+                fprintf(stderr, "shiftlab: the animation process was killed by signal %d (%s); "
+                        "the report is not written\n", WTERMSIG(st), strsignal(WTERMSIG(st)));
+            else
+                fprintf(stderr, "shiftlab: the animation process ended without its result "
+                        "(exit status %d); the report is not written\n",
+                        w > 0 && WIFEXITED(st) ? WEXITSTATUS(st) : -1);
+            memset(&p->m, 0, sizeof p->m);
+            snprintf(p->m.note, sizeof p->m.note, "The animation process failed.");
+            in_from_msg(in, &p->m);
+            return SL_EXIT_INPUT;
+        }
+        code = p->m.code;
+    }
+    in_from_msg(in, &p->m);
+    return code;
 }
 
 /* A transmission: the schematic, the section's HTML into *html, and -- only
@@ -341,12 +496,18 @@ int cli_report(cli_args *a)
         sc_free(&s);
         return run_code;
     }
+    /* the animation needs only the solved cases: its process starts now,
+    ** while this one has a single thread (the run's threads are joined) */
+    anim_proc ap;
+    anim_start(a, s, nok, out, &ap);
+    report_in in = {0};
     report_fig sfigs[3];
     int nsfigs = 0;
     sl_buf rhtml = {0};
     if (st) { /* a study: its cases, figures and Robustness section */
         int sc = report_study(s, st, a, out, sfigs, &nsfigs, &rhtml);
         if (sc == SL_EXIT_INPUT) {
+            anim_finish(&ap, &in); /* no process left behind writing into DIR */
             sl_buf_free(&rhtml);
             study_free(&st);
             free(res);
@@ -355,7 +516,6 @@ int cli_report(cli_args *a)
         }
         if (run_code == SL_EXIT_OK) run_code = sc;
     }
-    report_in in = {0};
     if (st) {
         in.robustness_html = rhtml.data ? rhtml.data : "";
         in.study_figs = sfigs;
@@ -368,31 +528,39 @@ int cli_report(cli_args *a)
     char *tdir = tmpl_dir("report.html");
     in.templates = tdir;
     in.single_file = a->single_file;
-    char note[1400];
     sl_buf bhtml = {0}, thtml = {0};
     int base_diff = 0;
     cmp_result cr;
     ref_result rr;
     memset(&cr, 0, sizeof cr);
     memset(&rr, 0, sizeof rr);
-    /* the figures first: their workers are forked processes, and a process
-    ** must not fork while another of its threads may hold a lock (malloc's,
-    ** fontconfig's: the child would wait for it forever); then the
-    ** animation on its own thread beside the baseline comparison */
+    /* beside the animation process: the figures (their workers are forked:
+    ** this process still has one thread), the baseline comparison, and --
+    ** unless a transmission's pages wait for the video -- the page's data
+    ** and report.png, which show nothing of the animation */
     double t_fig0 = sl_wall_time();
     code = figures(a, s, out, &in);
     double t_fig = sl_wall_time() - t_fig0;
-    anim_job aj = {a, s, nok, out, &in, note, sizeof note, SL_EXIT_OK, 0};
-    pthread_t ath;
-    int threaded = 0;
-    if (code == SL_EXIT_OK) {
-        threaded = pthread_create(&ath, NULL, anim_thread, &aj) == 0;
-        if (!threaded) anim_thread(&aj);
-    }
     if (code == SL_EXIT_OK) code = baseline(a, out, &bhtml, &base_diff, &cr, &rr, &in);
     in.baseline_html = bhtml.data;
-    if (threaded) pthread_join(ath, NULL);
-    if (code == SL_EXIT_OK) code = aj.code;
+    double t_base = sl_wall_time() - t_fig0 - t_fig;
+    tmpl_val *data = NULL;
+    int png_done = 0;
+    sl_err re = {0};
+    double t_early0 = sl_wall_time();
+    if (code == SL_EXIT_OK && !s->trans && ap.pid > 0) {
+        if (!(data = report_data(&in, &re))) {
+            fprintf(stderr, "shiftlab: report: %s\n", re.msg);
+            code = sl_exit_code(&re);
+        } else {
+            code = report_png_out(a, &in, data);
+            png_done = code == SL_EXIT_OK;
+        }
+    }
+    double t_wait0 = sl_wall_time();
+    int acode = anim_finish(&ap, &in);
+    double t_wait = sl_wall_time() - t_wait0, t_early = t_wait0 - t_early0;
+    if (code == SL_EXIT_OK) code = acode;
     /* after the animation: its pose sheet is drawn only when no video was */
     if (code == SL_EXIT_OK && s->trans) {
         transmission(a, s, res, out, in.anim_webp || in.anim_mp4, &thtml);
@@ -401,14 +569,14 @@ int cli_report(cli_args *a)
     double t_views = sl_wall_time(), cpu_views = sl_cpu_time();
     if (code == SL_EXIT_OK) {
         /* one content tree for index.html, report.png, report.pdf and JUnit */
-        sl_err re = {0};
-        tmpl_val *data = report_data(&in, &re);
+        if (data && report_anim_data(&in, data, &re) != 0) tmpl_free(&data);
+        else if (!data) data = report_data(&in, &re);
         if (!data || report_render(&in, data, &re) != 0) {
             fprintf(stderr, "shiftlab: report: %s\n", re.msg);
             code = sl_exit_code(&re);
         } else {
             int study_fail = 0;
-            code = report_outputs(a, &in, data, &study_fail);
+            code = report_outputs(a, &in, data, png_done, &study_fail);
             if (code == SL_EXIT_OK) code = verdict(a, s, res, run_code, base_diff);
             /* the study comparison is a verdict in the report and the JUnit
             ** file, not a declared limit: it does not change the exit code (a
@@ -419,17 +587,29 @@ int cli_report(cli_args *a)
             if (!a->quiet) {
                 double t_end = sl_wall_time();
                 double cpu_end = sl_cpu_time();
-                fprintf(stderr, "shiftlab: report phases, wall (CPU): run %.2f s (%.2f), "
-                        "figures %.2f s, then animation %.2f s beside the baseline: %.2f s "
-                        "(%.2f), page and outputs %.2f s (%.2f); %.2f s in all (%.2f)\n", t_run - t_start,
-                        cpu_run - cpu_start, t_fig, aj.wall_s, t_views - t_run,
-                        cpu_views - cpu_run, t_end - t_views, cpu_end - cpu_views,
-                        t_end - t_start, cpu_end - cpu_start);
+                struct rusage ch;
+                getrusage(RUSAGE_CHILDREN, &ch);
+                double cpu_ch = (double)ch.ru_utime.tv_sec + 1e-6 * (double)ch.ru_utime.tv_usec +
+                                (double)ch.ru_stime.tv_sec + 1e-6 * (double)ch.ru_stime.tv_usec;
+                fprintf(stderr, "shiftlab: report phases, wall (CPU): run %.2f s (%.2f); from "
+                        "there the animation process %.2f s (%.2f), beside it figures %.2f s, "
+                        "baseline %.2f s, page data and report.png %.2f s, then waited %.2f s; "
+                        "page and outputs %.2f s (%.2f); %.2f s in all (%.2f, %.2f of it in "
+                        "child processes)\n",
+                        t_run - t_start, cpu_run - cpu_start, ap.m.wall_s, ap.cpu_s, t_fig,
+                        t_base, t_early, t_wait, t_end - t_views, cpu_end - cpu_views,
+                        t_end - t_start, cpu_end - cpu_start + cpu_ch, cpu_ch);
                 fprintf(stderr, "shiftlab: report written to %s/index.html\n", out);
             }
         }
-        tmpl_free(&data);
     }
+    if (code != SL_EXIT_OK && png_done) { /* no summary of a report that was not written */
+        char *pp = sl_aprintf("%s/report.png", out);
+        sl_err pe = {0};
+        sl_remove_output(pp, &pe);
+        free(pp);
+    }
+    tmpl_free(&data);
     cmp_result_free(&cr);
     ref_result_free(&rr);
     sl_buf_free(&bhtml);

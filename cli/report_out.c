@@ -33,7 +33,23 @@ static void study_counts(const tmpl_val *data, int *n, int *fail, int *info)
     }
 }
 
-int report_outputs(const cli_args *a, const report_in *in, const tmpl_val *data,
+int report_png_out(const cli_args *a, const report_in *in, const tmpl_val *data)
+{
+    sl_err e = {0};
+    int code = 0;
+    rpng_opts po = {0};
+    po.page = a->page ? a->page : "a4";
+    double t0 = now_s();
+    if (rpng_write(in, data, &po, &e) != 0) {
+        fprintf(stderr, "shiftlab: report.png: %s\n", e.msg);
+        code = e.code ? e.code : SL_EXIT_INPUT;
+    } else if (!a->quiet) {
+        fprintf(stderr, "shiftlab: report.png: %s page, %.2f s\n", po.page, now_s() - t0);
+    }
+    return code;
+}
+
+int report_outputs(const cli_args *a, const report_in *in, const tmpl_val *data, int png_done,
                    int *study_fail)
 {
     sl_err e = {0};
@@ -59,17 +75,9 @@ int report_outputs(const cli_args *a, const report_in *in, const tmpl_val *data,
         }
         junit_free(&j);
     }
-    rpng_opts po = {0};
-    po.page = a->page ? a->page : "a4";
-    double t0 = now_s();
-    if (code == 0 && rpng_write(in, data, &po, &e) != 0) {
-        fprintf(stderr, "shiftlab: report.png: %s\n", e.msg);
-        code = e.code ? e.code : SL_EXIT_INPUT;
-    } else if (code == 0 && !a->quiet) {
-        fprintf(stderr, "shiftlab: report.png: %s page, %.2f s\n", po.page, now_s() - t0);
-    }
+    if (code == 0 && !png_done) code = report_png_out(a, in, data);
     if (code == 0 && a->pdf) {
-        t0 = now_s();
+        double t0 = now_s();
         if (rpdf_write(in, data, &e) != 0) {
             fprintf(stderr, "shiftlab: report.pdf: %s\n", e.msg);
             code = e.code ? e.code : SL_EXIT_INPUT;

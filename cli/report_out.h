@@ -12,9 +12,14 @@
 
 /* Writes what a asks for from in and data (report_data's tree). Prints the verdict summary ("cases: ...;
 ** limits: ...; study: N rows, F failed, S informational") to stderr unless
-** quiet. Returns 0, or the exit code of the first failure (2 when an output
+** quiet; report.png unless png_done. Returns 0, or the exit code of the first failure (2 when an output
 ** cannot be written); *study_fail gets the failing study rows. */
-int report_outputs(const cli_args *a, const report_in *in, const tmpl_val *data,
+int report_outputs(const cli_args *a, const report_in *in, const tmpl_val *data, int png_done,
                    int *study_fail);
+
+/* DIR/report.png alone (report_outputs does it unless png_done): the report
+** draws it while its animation process runs, since the summary page shows
+** nothing of the animation. 0 or the exit code, with a message on stderr. */
+int report_png_out(const cli_args *a, const report_in *in, const tmpl_val *data);
 
 #endif

@@ -34,6 +34,7 @@
 #include <pango/pango.h>
 
 #include "csv.h"
+#include "forkguard.h"
 #include "gearbox.h"
 #include "plot.h"
 #include "rundir.h"
@@ -501,7 +502,7 @@ int fig_render_all(const char *run_dir, const scenario *s, const fig_opts *o, fi
         int pfd[2];
         pid[w] = -1;
         if (pipe(pfd) == 0) {
-            pid[w] = fork();
+            pid[w] = sl_fork("figures: worker process");
             if (pid[w] == 0) {
                 close(pfd[0]);
                 int cnt = 0;

@@ -17,6 +17,7 @@
 #include <openssl/evp.h>
 
 #include "figures.h"
+#include "forkguard.h"
 #include "modal.h"
 #include "model.h"
 #include "gb_desc.h"
@@ -457,6 +458,55 @@ static void limits_table(const report_in *in, tmpl_val *root)
     tmpl_set_bool(root, "limits_pass", fails == 0);
 }
 
+/* The animation's part of the tree (anim_* keys, has_anim, ...): set again
+** by the report once its animation process has finished (report.h). */
+int report_anim_data(const report_in *in, tmpl_val *root, sl_err *e)
+{
+    /* animation: the MP4 with its poster, the WebP as fallback, the contact sheet */
+    tmpl_set_bool(root, "has_anim", in->anim_webp != NULL || in->anim_mp4 != NULL);
+    {
+        const char *rel[5] = {in->anim_webp, in->anim_sheet, in->anim_mp4, in->anim_poster,
+                              in->anim_gif};
+        static const char *key[5] = {"anim_webp", "anim_sheet", "anim_mp4", "anim_poster",
+                                     "anim_gif"};
+        static const char *has[5] = {"has_webp", "has_sheet", "has_mp4", "has_poster",
+                                     "has_gif"};
+        for (int i = 0; i < 5; i++) {
+            char *src = NULL;
+            if (rel[i] && img_src(in, rel[i], &src, e) != 0) return -1;
+            tmpl_set_str(root, key[i], src ? src : "");
+            tmpl_set_bool(root, has[i], src != NULL);
+            free(src);
+        }
+        /* plain relative names for the download links (also in single-file mode) */
+        tmpl_set_bool(root, "anim_links", !in->single_file); /* one file: no links out */
+        tmpl_set_str(root, "anim_mp4_file", in->anim_mp4 ? in->anim_mp4 : "");
+        tmpl_set_str(root, "anim_gif_file", in->anim_gif ? in->anim_gif : "");
+    }
+    tmpl_set_str(root, "anim_note", in->anim_note ? in->anim_note : "");
+    {
+        char v[64];
+        tmpl_set(root, "anim_frames", tmpl_strf("%d", in->anim_frames));
+        double ts = in->anim_time_scale;
+        snprintf(v, sizeof v, "%.3g", ts > 0 ? 1 / ts : 0);
+        tmpl_set_str(root, "anim_slowdown", v);
+        snprintf(v, sizeof v, "%.4g", ts);
+        tmpl_set_str(root, "anim_time_scale", v);
+        snprintf(v, sizeof v, "%.3g", in->anim_spin_scale);
+        tmpl_set_str(root, "anim_spin_scale", v);
+        tmpl_set_str(root, "anim_size", tmpl_strf_buf(v, sizeof v, "%dx%d", in->anim_width,
+                                                      in->anim_height));
+        tmpl_set_str(root, "anim_mp4_mb", tmpl_strf_buf(v, sizeof v, "%.1f", in->anim_mp4_mb));
+        tmpl_set_str(root, "anim_title_s", tmpl_strf_buf(v, sizeof v, "%.3g", in->anim_title_s));
+        tmpl_set_str(root, "anim_chapters", tmpl_strf_buf(v, sizeof v, "%d", in->anim_chapters));
+        tmpl_set_str(root, "anim_gif_choice", in->anim_gif_choice ? in->anim_gif_choice : "");
+        int note = in->anim_size_note && in->anim_size_note[0];
+        tmpl_set_bool(root, "has_size_note", note);
+        tmpl_set_str(root, "anim_size_note", note ? in->anim_size_note : "");
+    }
+    return 0;
+}
+
 tmpl_val *report_data(const report_in *in, sl_err *e)
 {
     const scenario *s = in->s;
@@ -524,48 +574,7 @@ tmpl_val *report_data(const report_in *in, sl_err *e)
         tmpl_add(RF, m);
     }
     tmpl_set(root, "robustness_figures", RF);
-    /* animation: the MP4 with its poster, the WebP as fallback, the contact sheet */
-    tmpl_set_bool(root, "has_anim", in->anim_webp != NULL || in->anim_mp4 != NULL);
-    {
-        const char *rel[5] = {in->anim_webp, in->anim_sheet, in->anim_mp4, in->anim_poster,
-                              in->anim_gif};
-        static const char *key[5] = {"anim_webp", "anim_sheet", "anim_mp4", "anim_poster",
-                                     "anim_gif"};
-        static const char *has[5] = {"has_webp", "has_sheet", "has_mp4", "has_poster",
-                                     "has_gif"};
-        for (int i = 0; i < 5; i++) {
-            char *src = NULL;
-            if (rel[i] && img_src(in, rel[i], &src, e) != 0) goto out;
-            tmpl_set_str(root, key[i], src ? src : "");
-            tmpl_set_bool(root, has[i], src != NULL);
-            free(src);
-        }
-        /* plain relative names for the download links (also in single-file mode) */
-        tmpl_set_bool(root, "anim_links", !in->single_file); /* one file: no links out */
-        tmpl_set_str(root, "anim_mp4_file", in->anim_mp4 ? in->anim_mp4 : "");
-        tmpl_set_str(root, "anim_gif_file", in->anim_gif ? in->anim_gif : "");
-    }
-    tmpl_set_str(root, "anim_note", in->anim_note ? in->anim_note : "");
-    {
-        char v[64];
-        tmpl_set(root, "anim_frames", tmpl_strf("%d", in->anim_frames));
-        double ts = in->anim_time_scale;
-        snprintf(v, sizeof v, "%.3g", ts > 0 ? 1 / ts : 0);
-        tmpl_set_str(root, "anim_slowdown", v);
-        snprintf(v, sizeof v, "%.4g", ts);
-        tmpl_set_str(root, "anim_time_scale", v);
-        snprintf(v, sizeof v, "%.3g", in->anim_spin_scale);
-        tmpl_set_str(root, "anim_spin_scale", v);
-        tmpl_set_str(root, "anim_size", tmpl_strf_buf(v, sizeof v, "%dx%d", in->anim_width,
-                                                      in->anim_height));
-        tmpl_set_str(root, "anim_mp4_mb", tmpl_strf_buf(v, sizeof v, "%.1f", in->anim_mp4_mb));
-        tmpl_set_str(root, "anim_title_s", tmpl_strf_buf(v, sizeof v, "%.3g", in->anim_title_s));
-        tmpl_set_str(root, "anim_chapters", tmpl_strf_buf(v, sizeof v, "%d", in->anim_chapters));
-        tmpl_set_str(root, "anim_gif_choice", in->anim_gif_choice ? in->anim_gif_choice : "");
-        int note = in->anim_size_note && in->anim_size_note[0];
-        tmpl_set_bool(root, "has_size_note", note);
-        tmpl_set_str(root, "anim_size_note", note ? in->anim_size_note : "");
-    }
+    if (report_anim_data(in, root, e) != 0) goto out;
     case_tables(in, root);
     gear_tables(in, root);
     if (model_views(in, root, e) != 0) goto out;
@@ -664,7 +673,7 @@ static int bondgraph(const sc_case *c, const char *out, sl_err *pe)
         if (sl_write_file_atomic(dp, b.data, b.len, pe) != 0 || sl_check_out_file(sp, pe) != 0)
             ok = -1;
         else if (access("/usr/bin/dot", X_OK) == 0) {
-            pid_t pid = fork();
+            pid_t pid = sl_fork("report: dot");
             if (pid == 0) {
                 int fd = open("/dev/null", O_WRONLY);
                 if (fd >= 0) dup2(fd, 2);

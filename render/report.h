@@ -66,6 +66,12 @@ int report_limits(const scenario *s, const run_case_result *res, int *n_fail, sl
 typedef struct tmpl_val tmpl_val;
 tmpl_val *report_data(const report_in *in, sl_err *e);
 
+/* Sets (again) the animation's keys of report_data's tree from in->anim_*:
+** `shiftlab report` builds the tree while its animation process still runs
+** (report.png needs nothing of it) and adds the animation when it is done.
+** 0 or -1 with e (single-file mode: a file that cannot be read). */
+int report_anim_data(const report_in *in, tmpl_val *root, sl_err *e);
+
 /* Renders root (report_data's tree, given the stylesheet) into
 ** DIR/index.html. Returns 0 or -1 with e. */
 int report_render(const report_in *in, tmpl_val *root, sl_err *e);
