@@ -101,7 +101,7 @@ static int figures(const cli_args *a, const scenario *s, const char *out, report
 ** px wide and the contact sheet (four frames across, each a quarter of the
 ** frame's width) 960 px wide; `shiftlab animate` keeps its 1280x720 for
 ** slides. README, "Animation in the report", says what this costs in picture. */
-#define REPORT_ANIM_SIZE "960x540"
+#define REPORT_ANIM_SIZE "640x360"
 
 static const char *report_anim_size(const cli_args *a, const scenario *s)
 {

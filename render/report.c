@@ -496,6 +496,10 @@ int report_anim_data(const report_in *in, tmpl_val *root, sl_err *e)
         tmpl_set_str(root, "anim_spin_scale", v);
         tmpl_set_str(root, "anim_size", tmpl_strf_buf(v, sizeof v, "%dx%d", in->anim_width,
                                                       in->anim_height));
+        /* the contact sheet (4 frames across, each a quarter of the frame's
+        ** width) at its own width, up to the 960 px the page gives it */
+        int sw = in->anim_width / 4 * 4;
+        tmpl_set(root, "anim_sheet_w", tmpl_strf("%d", sw > 0 && sw < 960 ? sw : 960));
         tmpl_set_str(root, "anim_mp4_mb", tmpl_strf_buf(v, sizeof v, "%.1f", in->anim_mp4_mb));
         tmpl_set_str(root, "anim_title_s", tmpl_strf_buf(v, sizeof v, "%.3g", in->anim_title_s));
         tmpl_set_str(root, "anim_chapters", tmpl_strf_buf(v, sizeof v, "%d", in->anim_chapters));

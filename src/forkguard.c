@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 int sl_thread_count(void)
@@ -25,7 +26,15 @@ int sl_thread_count(void)
 
 pid_t sl_fork(const char *who)
 {
+    /* a thread that is ending (a library's detached start-up thread, such as
+    ** Pango's fontconfig loader; one just joined, still counted) is waited
+    ** for, up to half a second: it releases its locks as it ends */
     int n = sl_thread_count();
+    for (int i = 0; n > 1 && i < 100; i++) {
+        struct timespec ts = {0, 5 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+        n = sl_thread_count();
+    }
     if (n > 1) {
         /* no stdio: another thread may hold its lock */
         char msg[400];

@@ -5,7 +5,10 @@
 ** comes out escaped; SOURCE_DATE_EPOCH fixes the date; and the page checked
 ** in headless Chromium (every image loaded, the MP4 decoded at its size, the
 ** page not blank), skipped with
-** a message where Chromium is not installed.
+** a message where Chromium is not installed; the report's own frame size
+** (640x360) when the scenario sets none, the scenario's and --size winning;
+** and an animation that fails in its process failing the whole report (exit
+** 2, no index.html, no report.png).
 */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -111,6 +114,92 @@ static void test_single_file(void **st)
     assert_non_null(html);
     check_links(html, 1);
     free(html);
+}
+
+/* The tiny scenario with its [animation] section replaced by `anim`. */
+static void write_scn(const char *name, const char *anim)
+{
+    char p[512];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    FILE *fp = fopen(p, "w");
+    assert_non_null(fp);
+    const char *cut = strstr(SCN, "[animation]");
+    assert_non_null(cut);
+    fprintf(fp, "%.*s%s", (int)(cut - SCN), SCN, anim);
+    fclose(fp);
+}
+
+/* width x height of DIR/REL/animation/gearset.mp4, by ffprobe. */
+static void probe_size(const char *rel, int *w, int *h)
+{
+    char *o = tu_out("ffprobe -v error -select_streams v:0 -show_entries stream=width,height "
+                     "-of default=noprint_wrappers=1 %s/%s/animation/gearset.mp4 2>/dev/null", dir,
+                     rel);
+    char *t = sl_aprintf("\n%s", o);
+    *w = atoi(tu_probe_val(t, "width"));
+    *h = atoi(tu_probe_val(t, "height"));
+    free(t);
+    free(o);
+}
+
+static void test_anim_size(void **st)
+{
+    (void)st;
+    if (access("/usr/bin/ffprobe", X_OK) != 0) TU_SKIP_MISSING_TOOL("ffmpeg", "ffprobe reads the MP4's size");
+    static const char *A = "[animation]\nstart = 2.5\nend = 4.5\nfps = 10\nvideo = webp, mp4\n";
+    write_scn("sz.ini", A);
+    int w = 0, h = 0;
+    /* no size in the scenario: the report's 640x360, in the file and on the page */
+    int rc = tu_sh("%s report %s/sz.ini -o %s/sz --quiet 2>/dev/null", tu_tool(), dir, dir);
+    assert_int_equal(rc, 3); /* the broken case */
+    probe_size("sz", &w, &h);
+    assert_int_equal(w, 640);
+    assert_int_equal(h, 360);
+    char *html = slurp("%s/%s", "sz/index.html");
+    assert_non_null(html);
+    assert_non_null(strstr(html, "frames (640x360)"));
+    assert_non_null(strstr(html, "contact sheet of the animation frames\" width=\"640\""));
+    free(html);
+    /* the scenario's animation.size wins over the report's default ... */
+    rc = tu_sh("%s report %s/sz.ini -o %s/sz --quiet --set animation.size=480x270 2>/dev/null",
+               tu_tool(), dir, dir);
+    assert_int_equal(rc, 3);
+    probe_size("sz", &w, &h);
+    assert_int_equal(w, 480);
+    assert_int_equal(h, 270);
+    /* ... and --size over both */
+    rc = tu_sh("%s report %s/sz.ini -o %s/sz --quiet --set animation.size=480x270 --size 320x180 "
+               "2>/dev/null", tu_tool(), dir, dir);
+    assert_int_equal(rc, 3);
+    probe_size("sz", &w, &h);
+    assert_int_equal(w, 320);
+    assert_int_equal(h, 180);
+}
+
+/* The animation's process fails (DIR/animation is a file, which the safe-path
+** layer refuses): the report fails with exit 2 naming it, and leaves no
+** index.html and no report.png, though the figures and report.png were drawn
+** while the animation ran. */
+static void test_anim_failure(void **st)
+{
+    (void)st;
+    static const char *A = "[animation]\nstart = 2.5\nend = 4.5\nfps = 10\nsize = 320x180\n";
+    write_scn("af.ini", A);
+    assert_int_equal(tu_sh("mkdir -p %s/af && echo x > %s/af/animation", dir, dir), 0);
+    int rc = tu_sh("%s report %s/af.ini -o %s/af 2>%s/af_err.txt", tu_tool(), dir, dir, dir);
+    assert_int_equal(rc, 2);
+    char *err = slurp("%s/%s", "af_err.txt");
+    assert_non_null(err);
+    if (!strstr(err, "animation: exists and is not a directory")) fail_msg("stderr: %s", err);
+    free(err);
+    char p[600];
+    struct stat sb;
+    snprintf(p, sizeof p, "%s/af/index.html", dir);
+    assert_int_not_equal(stat(p, &sb), 0);
+    snprintf(p, sizeof p, "%s/af/report.png", dir);
+    assert_int_not_equal(stat(p, &sb), 0);
+    snprintf(p, sizeof p, "%s/af/figures/fig01.png", dir);
+    assert_int_equal(stat(p, &sb), 0); /* drawn beside the animation */
 }
 
 static int have_chromium(char *path, size_t n)
@@ -227,6 +316,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_report_contents),
         cmocka_unit_test(test_single_file),
+        cmocka_unit_test(test_anim_size),
+        cmocka_unit_test(test_anim_failure),
         cmocka_unit_test(test_browser),
     };
     return cmocka_run_group_tests_name("report", tests, setup, teardown);
