@@ -26,7 +26,8 @@ Sections:
             1280x720, no PNG frames, rendering included), median of 3:
             video_frames_per_s and video_cpu_ms_per_frame.
   long_run  peak RSS of `shiftlab run` for a 200 s and a 2000 s baseline.
-  report    `make report`: wall time, peak RSS, size of the report directory.
+  report    `make report`: median wall and CPU (whole process tree) of 5 runs, peak
+            RSS, size of the report directory, load average around the runs.
   trans_video  the ZF 8HP's sequence video (`shiftlab animate`, 1280x720, real
             time, 4 gearsets): trans_video_frames_per_s, _cpu_ms_per_frame;
             `shiftlab report zf8hp.ini`: trans_report_wall_s, _cpu_s, _dir_mb.
@@ -305,17 +306,25 @@ def du_mb(path):
 
 @section("report")
 def report():
+    """`make report` after the build: median of 5 runs (wall, and CPU of the
+    whole process tree from wait4: the animation process and the figure
+    workers included), peak RSS (the largest process of the tree), the size
+    of out/paper, and the load average around the runs."""
     sh("make --no-print-directory report >/dev/null", check=False)  # warm caches, build
-    p = sh("/usr/bin/time -v make --no-print-directory report >/dev/null", check=False)
-    wall = re.search(r"Elapsed \(wall clock\) time.*: (?:(\d+):)?(\d+):([0-9.]+)", p.stderr)
-    rss = re.search(r"Maximum resident set size \(kbytes\): (\d+)", p.stderr)
-    if wall:
-        h = int(wall.group(1) or 0)
-        results["report_wall_s"] = h * 3600 + int(wall.group(2)) * 60 + float(wall.group(3))
-    if rss:
-        results["report_peak_rss_mb"] = int(rss.group(1)) / 1024
-    if p.returncode != 0:
-        notes.append("report: make report exited %d" % p.returncode)
+    load0 = os.getloadavg()[0]
+    runs = []
+    for _ in range(5):
+        try:
+            _, cpu, wall, rss = timed(["make", "--no-print-directory", "report"])
+        except RuntimeError as ex:
+            notes.append("report: %s" % str(ex).splitlines()[0])
+            return
+        runs.append((wall, cpu, rss))
+    results["report_wall_s"] = statistics.median(r[0] for r in runs)
+    results["report_cpu_s"] = statistics.median(r[1] for r in runs)
+    results["report_peak_rss_mb"] = max(r[2] for r in runs)
+    results["report_wall_s_runs"] = [round(r[0], 2) for r in runs]
+    results["report_load_avg"] = [round(load0, 2), round(os.getloadavg()[0], 2)]
     if os.path.isdir("out/paper"):
         results["report_dir_mb"] = du_mb("out/paper")
 
