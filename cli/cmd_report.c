@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -251,10 +252,16 @@ static void anim_start(const cli_args *a, const scenario *s, int nok, const char
     p->fd = -1;
     p->t0 = sl_wall_time();
     int pfd[2];
+    pid_t parent = getpid();
     if (anim_renders(a, s, nok) && pipe(pfd) == 0) {
         p->pid = sl_fork("report: animation process");
         if (p->pid == 0) {
             close(pfd[0]);
+            /* a report killed (not by the terminal's signal to the whole
+            ** group) takes its animation with it instead of leaving it to
+            ** burn the CPU for a report nobody writes */
+            prctl(PR_SET_PDEATHSIG, SIGTERM);
+            if (getppid() != parent) _exit(1);
             anim_here(a, s, nok, out, p);
             const char *b = (const char *)&p->m;
             size_t left = sizeof p->m;
