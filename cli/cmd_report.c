@@ -10,6 +10,7 @@
 ** printed.
 */
 #include <errno.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -99,9 +100,9 @@ static int figures(const cli_args *a, const scenario *s, const char *out, report
 
 /* The report's frame size when neither --size nor the scenario's
 ** animation.size (or width/height) sets one. The page shows the video 640 CSS
-** px wide and the contact sheet (four frames across, each a quarter of the
-** frame's width) 960 px wide; `shiftlab animate` keeps its 1280x720 for
-** slides. README, "Animation in the report", says what this costs in picture. */
+** px wide (the contact sheet, four frames across, at its own width up to
+** 960 px); `shiftlab animate` keeps its 1280x720 for slides. README
+** (Animation and video, "In the report") says what this costs in picture. */
 #define REPORT_ANIM_SIZE "640x360"
 
 static const char *report_anim_size(const cli_args *a, const scenario *s)
@@ -253,7 +254,7 @@ static void anim_start(const cli_args *a, const scenario *s, int nok, const char
     p->t0 = sl_wall_time();
     int pfd[2];
     pid_t parent = getpid();
-    if (anim_renders(a, s, nok) && pipe(pfd) == 0) {
+    if (anim_renders(a, s, nok) && pipe2(pfd, O_CLOEXEC) == 0) {
         p->pid = sl_fork("report: animation process");
         if (p->pid == 0) {
             close(pfd[0]);

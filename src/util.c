@@ -564,6 +564,23 @@ int sl_mkdirs_in(const char *root, const char *rel, sl_err *e)
     return rc;
 }
 
+/* Has process pid ended? Gone, or a zombie (dead, not yet reaped: the
+** report's animation process, orphaned when the report was killed, waits so
+** for init; it holds no file any more). */
+static int pid_ended(long pid)
+{
+    if (kill((pid_t)pid, 0) != 0) return errno == ESRCH;
+    char p[64], buf[256];
+    snprintf(p, sizeof p, "/proc/%ld/stat", pid);
+    FILE *f = fopen(p, "r");
+    if (!f) return 0;
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = 0;
+    const char *rp = strrchr(buf, ')'); /* "pid (comm) S ...": comm may hold spaces */
+    return rp && rp[1] == ' ' && rp[2] == 'Z';
+}
+
 int sl_sweep_stale_tmp(const char *dir, int depth)
 {
     DIR *d = opendir(dir);
@@ -586,8 +603,7 @@ int sl_sweep_stale_tmp(const char *dir, int depth)
                 char *end;
                 long pid = strtol(nm + np, &end, 10);
                 if (end != nm + np && *end == '.' && end[1] && pid > 0 &&
-                    pid != (long)getpid() && kill((pid_t)pid, 0) != 0 && errno == ESRCH &&
-                    unlink(p) == 0)
+                    pid != (long)getpid() && pid_ended(pid) && unlink(p) == 0)
                     removed++;
             }
         }
