@@ -22,6 +22,7 @@
 #include "rundir.h"
 #include "trans.h"
 #include "trans_anim.h"
+#include "trans_run.h"
 #include "video.h"
 
 #ifndef M_PI
@@ -322,12 +323,14 @@ typedef struct anim_keys {
     double poster_t;
     int has_poster;
     const kv *rec_start, *rec_end, *rec_max, *rec_size, *rec_poster, *rec_video, *rec_signal;
+    const kv *rec_aa, *rec_msaa; /* antialias, msaa: one of them */
     char size_note[256];   /* "rounded to even" note, empty if none */
 } anim_keys;
 
 static const char *ANIM_KEYS = "start, end, fps, time_scale, spin_scale, width, height, size, "
                                "max_frames, max_pixels, video, frames, gif_max_mb, gif_width, "
-                               "gif_fps, poster_t, title_s, crf, preset, encoder, msaa, signal";
+                               "gif_fps, poster_t, title_s, crf, preset, encoder, antialias, msaa, "
+                               "signal";
 
 /* The error for a key of [animation] that is not in ANIM_KEYS: a "did you
 ** mean" for a near miss (as the scenario's own keys get), else the list. */
@@ -383,9 +386,14 @@ static int apply_size(const char *where, const char *text, long w, long h, anim_
         return sl_seterr(e, SL_EXIT_INPUT, "%s: '%s' must be WxH within 64x36 .. 7680x4320 "
                          "(e.g. 1280x720, 1920x1080, 3840x2160)", where, text);
     long rw = w + (w & 1), rh = h + (h & 1);
-    if (rw != w || rh != h)
-        snprintf(ak->size_note, sizeof ak->size_note, "%s: %ldx%ld rounded to %ldx%ld "
-                 "(H.264 yuv420p needs an even width and height)", where, w, h, rw, rh);
+    if (rw != w || rh != h) {
+        /* a --set key is at line 0 of "--set" (as its errors say: "--set KEY") */
+        const char *wh = where;
+        if (strncmp(wh, "--set:0: ", 9) == 0) wh += 9;
+        snprintf(ak->size_note, sizeof ak->size_note, "%s%s: %ldx%ld rounded to %ldx%ld "
+                 "(H.264 yuv420p needs an even width and height)", wh == where ? "" : "--set ",
+                 wh, w, h, rw, rh);
+    }
     o->width = (int)rw;
     o->height = (int)rh;
     return 0;
@@ -527,10 +535,27 @@ static int anim_key(const kvs *k, const kv *r, anim_opts *o, anim_keys *ak, sl_e
         o->crf = (int)v;
         return 0;
     }
-    if (IS("msaa")) {
+    if (IS("msaa") || IS("antialias")) {
+        const kv *other = IS("msaa") ? ak->rec_aa : ak->rec_msaa;
+        if (other)
+            return sl_seterr(e, SL_EXIT_INPUT, "%s: give animation.antialias or animation.msaa, "
+                             "not both (animation.%s at line %d)", where, other->key,
+                             other->line);
+        if (IS("antialias")) {
+            ak->rec_aa = r;
+            if (strcmp(r->val, "fxaa") == 0) o->antialias = ANIM_AA_FXAA;
+            else if (strcmp(r->val, "msaa4") == 0) o->antialias = ANIM_AA_MSAA, o->msaa = 4;
+            else if (strcmp(r->val, "none") == 0) o->antialias = ANIM_AA_NONE;
+            else
+                return sl_seterr(e, SL_EXIT_INPUT, "%s: unknown mode '%s' (fxaa, msaa4 or none)",
+                                 where, r->val);
+            return 0;
+        }
+        ak->rec_msaa = r; /* the older key: GL samples, 1 = no anti-aliasing */
         if (anim_num(k, r, 1, 1, 4, &v, e) != 0) return -1;
         if (v == 3) return sl_seterr(e, SL_EXIT_INPUT, "%s: must be 1, 2 or 4", where);
         o->msaa = (int)v;
+        o->antialias = v > 1 ? ANIM_AA_MSAA : ANIM_AA_NONE;
         return 0;
     }
     if (IS("preset")) {
@@ -979,8 +1004,9 @@ done:
 ** Validation only (`shiftlab check`)
 ** ===================================================================== */
 
-int anim_check_scenario(const scenario *s, sl_err *e)
+int anim_check_scenario(const scenario *s, char *note, size_t nnote, sl_err *e)
 {
+    if (note && nnote) note[0] = 0;
     if (sc_get(s, "model", "netlist", NULL)) return 0; /* netlist runs are not animated */
     kvs k = {0};
     for (int i = 0; i < s->nkv; i++) {
@@ -1028,6 +1054,16 @@ int anim_check_scenario(const scenario *s, sl_err *e)
         rc = sl_seterr(e, SL_EXIT_INPUT, "%s:%d: animation.signal: the study's gear-set "
                        "animation plots the output speed; signal chooses the inset plot of a "
                        "transmission run", k.file, ak.rec_signal->line);
+    if (rc == 0 && ak.rec_signal && s->trans && ak.rec_signal->val[0]) {
+        /* the columns a run of this description writes (trun_columns) */
+        char **names = NULL, where[300];
+        int n = 0;
+        trun_columns(s->trans, &names, &n);
+        snprintf(where, sizeof where, "%s:%d", k.file, ak.rec_signal->line);
+        if (tranim_find_column(names, n, ak.rec_signal->val, where, e) < 0) rc = -1;
+        trun_columns_free(&names, &n);
+    }
+    if (rc == 0 && note && nnote) snprintf(note, nnote, "%s", ak.size_note);
     if (rc == 0 && we > ws) {
         double ts = ao.time_scale > 0 ? ao.time_scale
                     : s->trans ? anim_default_time_scale(ws, we, nsh) : (we - ws) / 10.0;
@@ -1085,7 +1121,9 @@ void anim_doc(sl_buf *out)
         {"gif_max_mb", "8", "MiB", "GIF size cap"},
         {"gif_width", "640", "px", "GIF first-attempt width"},
         {"gif_fps", "15", "1/s", "GIF first-attempt rate"},
-        {"msaa", "4", "-", "GL multisampling 1, 2, 4"},
+        {"antialias", "fxaa", "-", "fxaa (edge filter), msaa4 (llvmpipe 4x multisampling) "
+                                   "or none"},
+        {"msaa", "-", "-", "older form: GL samples 1 (none), 2, 4 (msaa4)"},
         {"signal", "INPUT_rad_s", "-", "transmission runs: the trajectory column of the inset "
                                        "plot (default the input shaft speed)"},
     };

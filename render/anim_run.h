@@ -43,7 +43,9 @@
 **       poster_t      poster.png time [s]  default middle of the first shift
 **       crf, preset, encoder               default 18, veryfast, libx264
 **       gif_max_mb, gif_width, gif_fps     default 8, 640, 15
-**       msaa          1, 2 or 4            default 4
+**       antialias     fxaa | msaa4 | none  default fxaa (README "Anti-aliasing")
+**       msaa          1, 2 or 4            older form of antialias (1: none,
+**                                          2 or 4: multisampling); not both
 **   Unknown keys, duplicates and bad values fail with SL_EXIT_INPUT and
 **   "FILE:LINE: animation.KEY: why"; so does mp4 without its encoder (the
 **   message names the Debian package).
@@ -75,9 +77,12 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
                   anim_stats *st, sl_err *e);
 
 /* Validates s's [animation] keys (types, ranges, the frame count of the
-** default window against animation.max_frames) as anim_from_run will, before
-** any run (`shiftlab check`). 0 or -1 with e (file:line). */
-int anim_check_scenario(const scenario *s, sl_err *e);
+** default window against animation.max_frames, a transmission's
+** animation.signal against the columns its run writes) as anim_from_run
+** will, before any run (`shiftlab check`). note (may be NULL) gets the note
+** anim_from_run prints for an odd animation.size ("" if none). 0 or -1 with
+** e (file:line). */
+int anim_check_scenario(const scenario *s, char *note, size_t nnote, sl_err *e);
 
 /* Appends one line per [animation] key (section, key, default, unit,
 ** meaning; the layout of sc_doc) for `shiftlab check --keys`. */

@@ -446,6 +446,12 @@ static void test_bad_input(void **state)
     expect_error("[animation]\npreset = fastest\n", "animation.preset: unknown x264 preset");
     expect_error("[animation]\ngif_max_mb = 0\n", "animation.gif_max_mb: 0 is outside");
     expect_error("[animation]\ntitle_s = -1\n", "animation.title_s: -1 is outside [0, 10]");
+    expect_error("[animation]\nantialias = smaa\n",
+                 "scenario.ini:7: animation.antialias: unknown mode 'smaa' (fxaa, msaa4 or none)");
+    expect_error("[animation]\nmsaa = 4\nantialias = fxaa\n",
+                 "scenario.ini:8: animation.antialias: give animation.antialias or "
+                 "animation.msaa, not both (animation.msaa at line 7)");
+    expect_error("[animation]\nmsaa = 3\n", "scenario.ini:7: animation.msaa: must be 1, 2 or 4");
 }
 
 static void test_odd_size_rounds(void **state)
@@ -477,6 +483,13 @@ static void test_odd_size_rounds(void **state)
                  "'%s/animation/gearset.mp4'", dir);
     assert_string_equal(tu_probe_val(out, "width"), "322");
     assert_string_equal(tu_probe_val(out, "height"), "182");
+    free(out);
+    /* check says it before any run, naming the key (a --set key as --set) */
+    out = tu_out("%s check scenarios/baseline.ini --set animation.size=641x361 2>&1; echo rc=$?",
+                 tu_tool());
+    if (!strstr(out, "shiftlab: note: --set animation.size: 641x361 rounded to 642x362") ||
+        !strstr(out, "rc=0"))
+        fail_msg("check: %s", out);
     free(out);
     /* bad --size and a missing encoder: exit 2 with the message */
     rc = tu_sh("%s animate '%s' --size 12x12 --quiet 2>'%s/err.txt'", tu_tool(), dir, dir);
