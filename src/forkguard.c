@@ -28,9 +28,11 @@ pid_t sl_fork(const char *who)
 {
     /* a thread that is ending (a library's detached start-up thread, such as
     ** Pango's fontconfig loader; one just joined, still counted) is waited
-    ** for, up to half a second: it releases its locks as it ends */
+    ** for, up to 5 s (a loaded CI machine can hold it past 0.5 s; a thread of
+    ** our own that runs on is still caught, 5 s later): it releases its locks
+    ** as it ends */
     int n = sl_thread_count();
-    for (int i = 0; n > 1 && i < 100; i++) {
+    for (int i = 0; n > 1 && i < 1000; i++) {
         struct timespec ts = {0, 5 * 1000 * 1000};
         nanosleep(&ts, NULL);
         n = sl_thread_count();

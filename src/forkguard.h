@@ -20,7 +20,7 @@
 int sl_thread_count(void);
 
 /* fork(), after checking that this process has one thread (a thread that
-** ends within 0.5 s is waited for: libraries start short-lived ones, such as
+** ends within 5 s is waited for: libraries start short-lived ones, such as
 ** Pango's fontconfig loader); with more it writes "shiftlab: internal error: WHO: fork() with N threads running ..."
 ** to stderr and aborts. No /proc: forks unchecked. stdio is flushed first. */
 pid_t sl_fork(const char *who);

@@ -1,7 +1,7 @@
 /*
 ** test_forkguard.c -- sl_fork (src/forkguard.c): the thread count read from
 ** /proc/self/status; a fork in a single-threaded process works; a fork while
-** another thread runs for longer than 0.5 s aborts (one that ends sooner is
+** another thread runs for longer than 5 s aborts (one that ends sooner is
 ** waited for), with a message naming the caller, instead of
 ** making a child that may hang on a lock that thread held.
 */
