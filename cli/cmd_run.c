@@ -108,6 +108,16 @@ int cli_check(cli_args *a)
         return SL_EXIT_INPUT;
     }
     if (a->json && !s->trans) return cli_check_trans(a, s);
+    /* a study's [study], [vary] and [limits], as `run` will parse them */
+    if (study_present(s)) {
+        study *st = study_load(s, &e);
+        if (!st) {
+            fprintf(stderr, "shiftlab: %s\n", e.msg);
+            sc_free(&s);
+            return SL_EXIT_INPUT;
+        }
+        study_free(&st);
+    }
     /* everything `report` will validate, before any run */
     if (has_section(s, 1, 1, 1)) {
         void *f = lazy_render_sym("cli_check_draw");

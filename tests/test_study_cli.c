@@ -6,7 +6,7 @@
 ** unfinished shards with exit 2 naming them, a shard killed half-way and
 ** resumed gives the same records as one that was never killed, kept
 ** trajectories, a netlist study (param.NAME, max(COL)), and bad command
-** lines.
+** lines (check refuses a bad [vary] key before any run).
 */
 #include <math.h>
 #include <setjmp.h>
@@ -268,6 +268,16 @@ static void test_bad_command_lines(void **state)
     snprintf(p, sizeof p, "%s/sl/slurm/merge.sbatch", tmp);
     assert_true(file_has(p, " merge -o \"$D\" \"$D/shards/1\" \"$D/shards/2\" \"$D/shards/3\" "
                             "\"$D/shards/4\""));
+    /* check validates the study as run will, before any run: a varied key
+    ** that does not exist is exit 2 at its line; the good study passes (last:
+    ** small_study's path buffer is reused) */
+    assert_int_equal(tu_sh("%s check %s >/dev/null 2>&1", T, sc), 0);
+    const char *bad = small_study("rbv", "[vary]\nclutch.friction_factr = normal(1, 0.05)\n");
+    char *out = tu_out("%s check %s 2>&1 >/dev/null; echo rc=$?", T, bad);
+    char want[700];
+    snprintf(want, sizeof want, "%s:5: vary.clutch.friction_factr", bad);
+    if (!strstr(out, want) || !strstr(out, "rc=2")) fail_msg("check of a bad study: %s", out);
+    free(out);
 }
 
 int main(void)
