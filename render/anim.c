@@ -133,8 +133,7 @@ const char *anim_state_name(anim_state s)
     return s == ANIM_LOW ? "LOW GEAR" : s == ANIM_HIGH ? "HIGH GEAR" : "SHIFTING";
 }
 
-/* Index i with t[i] <= x < t[i+1] (clamped). */
-static size_t find_seg(const double *t, size_t n, double x)
+size_t anim_find_seg(const double *t, size_t n, double x)
 {
     if (x <= t[0]) return 0;
     if (x >= t[n - 1]) return n - 2;
@@ -146,10 +145,10 @@ static size_t find_seg(const double *t, size_t n, double x)
     return lo;
 }
 
-static double interp(const double *t, const double *v, size_t n, double x)
+double anim_interp(const double *t, const double *v, size_t n, double x)
 {
     if (!v) return 0;
-    size_t i = find_seg(t, n, x);
+    size_t i = anim_find_seg(t, n, x);
     double h = t[i + 1] - t[i];
     double u = h > 0 ? (x - t[i]) / h : 0;
     if (u < 0) u = 0;
@@ -218,7 +217,7 @@ static double cumul_at(const cumul *cu, int k, const anim_track *tr, const doubl
 {
     if (x <= tr->t[0]) return 0;
     if (x >= tr->t[tr->n - 1]) return cu->c[k][tr->n - 1];
-    size_t i = find_seg(tr->t, tr->n, x);
+    size_t i = anim_find_seg(tr->t, tr->n, x);
     double h = tr->t[i + 1] - tr->t[i], d = x - tr->t[i];
     return cu->c[k][i] + v[i] * d + 0.5 * (v[i + 1] - v[i]) / h * d * d;
 }
@@ -583,12 +582,12 @@ static void overlay_cr(cairo_t *cr, int h, double t, const ovl_data *d, const fo
     v.t = t;
     v.st_ = layers & OVL_STATIC;
     v.dy = layers & OVL_DYNAMIC;
-    v.ws = interp(tr->t, tr->sun, n, t);
-    v.wc = interp(tr->t, tr->carrier, n, t);
-    v.wr = tr->ring ? interp(tr->t, tr->ring, n, t) : v.wc + (v.ws - v.wc) * 0.5;
-    v.wo = tr->output ? interp(tr->t, tr->output, n, t) : v.wr;
-    v.slip = tr->slip ? interp(tr->t, tr->slip, n, t) : v.wr - v.wc;
-    v.tq = interp(tr->t, tr->clutch_torque, n, t);
+    v.ws = anim_interp(tr->t, tr->sun, n, t);
+    v.wc = anim_interp(tr->t, tr->carrier, n, t);
+    v.wr = tr->ring ? anim_interp(tr->t, tr->ring, n, t) : v.wc + (v.ws - v.wc) * 0.5;
+    v.wo = tr->output ? anim_interp(tr->t, tr->output, n, t) : v.wr;
+    v.slip = tr->slip ? anim_interp(tr->t, tr->slip, n, t) : v.wr - v.wc;
+    v.tq = anim_interp(tr->t, tr->clutch_torque, n, t);
     v.state = anim_classify(v.ws, v.wc, v.slip, v.tq, d->torque_eps);
     overlay_title(cr, &v, f);
     overlay_values(cr, &v, d, f);
@@ -1004,8 +1003,9 @@ static int render_frame(renderer *r, const anim_track *tr, double start, double 
     return ANIM_OK;
 }
 
-/* Background (the GL clear colour, byte-exact) and the static overlay layer. */
-static unsigned char *make_base(int w, int h, const ovl_data *od)
+/* A w x h BGRA frame of the scene's background colour (the GL clear colour,
+** byte-exact), opaque. */
+static unsigned char *bg_frame(int w, int h)
 {
     unsigned char *b = sl_malloc((size_t)w * h * 4);
     for (size_t i = 0; i < (size_t)w * h; i++) {
@@ -1014,6 +1014,13 @@ static unsigned char *make_base(int w, int h, const ovl_data *od)
         b[4 * i + 2] = SCENE_BG_R;
         b[4 * i + 3] = 255;
     }
+    return b;
+}
+
+/* Background (the GL clear colour, byte-exact) and the static overlay layer. */
+static unsigned char *make_base(int w, int h, const ovl_data *od)
+{
+    unsigned char *b = bg_frame(w, h);
     fonts f;
     fonts_open(&f);
     draw_overlay(b, w, h, od->start, od, &f, OVL_STATIC);
@@ -1093,7 +1100,7 @@ static void ovl_build(ovl_data *od, const anim_track *tr, double start, double e
     double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < CHART_PTS; i++) {
         double t = start + (end - start) * i / (CHART_PTS - 1.0);
-        od->chart_v[i] = interp(tr->t, out, tr->n, t);
+        od->chart_v[i] = anim_interp(tr->t, out, tr->n, t);
         lo = fmin(lo, od->chart_v[i]);
         hi = fmax(hi, od->chart_v[i]);
     }
@@ -1112,13 +1119,7 @@ static void ovl_build(ovl_data *od, const anim_track *tr, double start, double e
 static unsigned char *make_title(int w, int h, const anim_opts *o, double start, double end,
                                  double ts, double spin)
 {
-    unsigned char *b = sl_malloc((size_t)w * h * 4);
-    for (size_t i = 0; i < (size_t)w * h; i++) {
-        b[4 * i] = SCENE_BG_B;
-        b[4 * i + 1] = SCENE_BG_G;
-        b[4 * i + 2] = SCENE_BG_R;
-        b[4 * i + 3] = 255;
-    }
+    unsigned char *b = bg_frame(w, h);
     cairo_surface_t *sf = cairo_image_surface_create_for_data(b, CAIRO_FORMAT_ARGB32, w, h, w * 4);
     cairo_t *cr = cairo_create(sf);
     double S = h / 720.0;
@@ -1369,13 +1370,7 @@ static void pipe_free(pipe_t *p)
 /* Background and the static layer of a caller's scene. */
 static unsigned char *make_base_scene(int w, int h, const anim_scene *sc)
 {
-    unsigned char *b = sl_malloc((size_t)w * h * 4);
-    for (size_t i = 0; i < (size_t)w * h; i++) {
-        b[4 * i] = SCENE_BG_B;
-        b[4 * i + 1] = SCENE_BG_G;
-        b[4 * i + 2] = SCENE_BG_R;
-        b[4 * i + 3] = 255;
-    }
+    unsigned char *b = bg_frame(w, h);
     cairo_surface_t *cs = cairo_image_surface_create_for_data(b, CAIRO_FORMAT_ARGB32, w, h, w * 4);
     cairo_t *cr = cairo_create(cs);
     sc->overlay(sc->ctx, cr, NAN, ANIM_LAYER_STATIC);

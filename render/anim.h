@@ -160,6 +160,13 @@ anim_state anim_classify(double sun, double carrier, double slip, double clutch_
                          double torque_eps);
 const char *anim_state_name(anim_state s);
 
+/* Index i with t[i] <= x < t[i+1] of the n >= 2 increasing times t (clamped
+** to the first and last interval). */
+size_t anim_find_seg(const double *t, size_t n, double x);
+
+/* The linear interpolant of v (NULL: 0) over t at x, held at the ends. */
+double anim_interp(const double *t, const double *v, size_t n, double x);
+
 /* Member angles at simulated time t for a window starting at `start`:
 ** spin_scale * integral(start..t) of each speed (trapezoid; linear between
 ** samples; clamped to the track's time range). Output order: sun, carrier, ring,

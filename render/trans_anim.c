@@ -70,30 +70,15 @@ struct tranim {
 ** Trajectory
 ** ===================================================================== */
 
-static size_t find_seg(const double *t, size_t n, double x)
-{
-    if (x <= t[0]) return 0;
-    if (x >= t[n - 1]) return n - 2;
-    size_t lo = 0, hi = n - 1;
-    while (hi - lo > 1) {
-        size_t mid = (lo + hi) / 2;
-        if (t[mid] <= x) lo = mid; else hi = mid;
-    }
-    return lo;
-}
-
 static double interp(const tranim *a, const double *v, double x)
 {
-    size_t i = find_seg(a->tm, a->n, x);
-    double h = a->tm[i + 1] - a->tm[i], u = h > 0 ? (x - a->tm[i]) / h : 0;
-    u = u < 0 ? 0 : u > 1 ? 1 : u;
-    return v[i] + u * (v[i + 1] - v[i]);
+    return anim_interp(a->tm, v, a->n, x);
 }
 
 /* The value at the sample at or before x (modes and gears do not blend). */
 static double sample_at(const tranim *a, const double *v, double x)
 {
-    size_t i = find_seg(a->tm, a->n, x);
+    size_t i = anim_find_seg(a->tm, a->n, x);
     if (x >= a->tm[i + 1]) i++;
     return v[i];
 }
@@ -111,7 +96,7 @@ static double cumul_at(const tranim *a, const double *c, const double *v, double
 {
     if (x <= a->tm[0]) return 0;
     if (x >= a->tm[a->n - 1]) return c[a->n - 1];
-    size_t i = find_seg(a->tm, a->n, x);
+    size_t i = anim_find_seg(a->tm, a->n, x);
     double h = a->tm[i + 1] - a->tm[i], d = x - a->tm[i];
     return c[i] + v[i] * d + 0.5 * (v[i + 1] - v[i]) / h * d * d;
 }

@@ -573,6 +573,16 @@ static void draw(trgl *T, const gpu *g, const double VP[16], double cx, double c
     glDrawElements(GL_TRIANGLES, g->n, GL_UNSIGNED_INT, (void *)0);
 }
 
+/* Cell c's viewport, view-projection matrix VP and eye position. */
+static void cell_view(const trgl *T, const cell *c, double VP[16])
+{
+    glViewport(c->vp[0], c->vp[1], c->vp[2], c->vp[3]);
+    double V[16], Pm[16];
+    scene_camera_matrices(&c->cam, c->vp[2], c->vp[3], V, Pm);
+    mul4(Pm, V, VP);
+    glUniform3f(T->u_eye, (float)c->cam.eye[0], (float)c->cam.eye[1], (float)c->cam.eye[2]);
+}
+
 int trgl_draw(trgl *T, const trgl_pose *P, unsigned char *px, sl_err *e)
 {
     glr_begin(T->gl);
@@ -588,11 +598,8 @@ int trgl_draw(trgl *T, const trgl_pose *P, unsigned char *px, sl_err *e)
     glUseProgram(T->prog);
     for (int i = 0; i < T->ncell; i++) {
         cell *c = &T->c[i];
-        glViewport(c->vp[0], c->vp[1], c->vp[2], c->vp[3]);
-        double V[16], Pm[16], VP[16];
-        scene_camera_matrices(&c->cam, c->vp[2], c->vp[3], V, Pm);
-        mul4(Pm, V, VP);
-        glUniform3f(T->u_eye, (float)c->cam.eye[0], (float)c->cam.eye[1], (float)c->cam.eye[2]);
+        double VP[16];
+        cell_view(T, c, VP);
         const float *cs = T->mem_col[c->sun_mem], *cc = T->mem_col[c->car_mem];
         float shaft_col[3], back_col[3];
         for (int j = 0; j < 3; j++) {
@@ -624,11 +631,8 @@ int trgl_draw(trgl *T, const trgl_pose *P, unsigned char *px, sl_err *e)
     glDepthMask(GL_FALSE);
     for (int i = 0; i < T->ncell; i++) {
         cell *c = &T->c[i];
-        glViewport(c->vp[0], c->vp[1], c->vp[2], c->vp[3]);
-        double V[16], Pm[16], VP[16];
-        scene_camera_matrices(&c->cam, c->vp[2], c->vp[3], V, Pm);
-        mul4(Pm, V, VP);
-        glUniform3f(T->u_eye, (float)c->cam.eye[0], (float)c->cam.eye[1], (float)c->cam.eye[2]);
+        double VP[16];
+        cell_view(T, c, VP);
         draw(T, &c->front, VP, 0, 0, P->member[c->car_mem], T->mem_col[c->car_mem], 0.25f,
              0.25f);
     }
