@@ -7,6 +7,9 @@
 **   bench_core BASELINE.ini build [N]          the model build alone (as run_one
 **                                              does it): the process's first, then
 **                                              the median of N more
+**   bench_core BASELINE.ini rows [N]           the exported C program's work
+**                                              (run_case_rows: integration and
+**                                              output rows, no metrics or ledger)
 */
 #include <stdio.h>
 #include <stdlib.h>
@@ -105,6 +108,43 @@ static int bench_build(const scenario *s, int reps)
     return 0;
 }
 
+/* Sums every column of every row, as the exported C program's --no-output
+** does, so the rows are computed and checked against its "check". */
+typedef struct rowsum {
+    double check;
+    long rows;
+} rowsum;
+
+static void sum_row(void *ctx, const double *row)
+{
+    rowsum *r = ctx;
+    for (int i = 0; i < GB_NCOLS; i++) r->check += row[i];
+    r->rows++;
+}
+
+static int bench_rows(const scenario *s, int reps)
+{
+    double v[64];
+    long flt = 0;
+    rowsum r = {0, 0};
+    for (int k = 0; k < reps; k++) {
+        sl_err e = {0};
+        sim_stats st;
+        r = (rowsum){0, 0};
+        long f0 = minflt();
+        double c0 = sl_cpu_time();
+        if (run_case_rows(&s->cases[0], sum_row, &r, &st, &e) != 0) {
+            fprintf(stderr, "bench: %s\n", e.msg);
+            return 3;
+        }
+        v[k] = sl_cpu_time() - c0;
+        if (k == 0) flt = minflt() - f0;
+    }
+    printf("{\"rows_cpu_ms\": %.3f, \"rows_minflt_first\": %ld, \"rows\": %ld, "
+           "\"check\": %.17g, \"runs\": %d}\n", 1e3 * median(v, reps), flt, r.rows, r.check, reps);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     const char *base = argc > 1 ? argv[1] : "scenarios/baseline.ini";
@@ -115,13 +155,13 @@ int main(int argc, char **argv)
     int base_only = strcmp(paper, "-") == 0;
     if (reps > 64) reps = 64;
     if (reps < 1) reps = 1;
-    if (strcmp(paper, "build") == 0) {
+    if (strcmp(paper, "build") == 0 || strcmp(paper, "rows") == 0) {
         scenario *b = sc_load(base, NULL, 0, &e);
         if (!b) {
             fprintf(stderr, "bench: %s\n", e.msg);
             return 2;
         }
-        int rc = bench_build(b, reps);
+        int rc = paper[0] == 'b' ? bench_build(b, reps) : bench_rows(b, reps);
         sc_free(&b);
         return rc;
     }
@@ -131,10 +171,12 @@ int main(int argc, char **argv)
         return 2;
     }
     double bc[64], bw[64], pc[64], pw[64], p2[64];
-    if (reps > 64) reps = 64;
+    long flt_first = 0;
     for (int r = 0; r < reps; r++) {
+        long f0 = minflt();
         double c0 = sl_cpu_time(), w0 = sl_wall_time();
         if (solve_all(sb, 1)) return 3;
+        if (r == 0) flt_first = minflt() - f0;
         bc[r] = sl_cpu_time() - c0;
         bw[r] = sl_wall_time() - w0;
         if (base_only) {
@@ -148,10 +190,11 @@ int main(int argc, char **argv)
         pw[r] = sl_wall_time() - w0;
         p2[r] = campaign_2threads(sp);
     }
-    printf("{\"baseline_cpu_ms\": %.3f, \"baseline_wall_ms\": %.3f, \"campaign_cases\": %d, "
+    printf("{\"baseline_cpu_ms\": %.3f, \"baseline_wall_ms\": %.3f, \"baseline_minflt_first\": %ld, "
+           "\"campaign_cases\": %d, "
            "\"campaign_cpu_s\": %.4f, \"campaign_wall_s\": %.4f, "
            "\"campaign_wall_s_2threads\": %.4f, \"runs\": %d}\n",
-           1e3 * median(bc, reps), 1e3 * median(bw, reps), sp->ncases, median(pc, reps),
+           1e3 * median(bc, reps), 1e3 * median(bw, reps), flt_first, sp->ncases, median(pc, reps),
            median(pw, reps), median(p2, reps), reps);
     if (!base_only) sc_free(&sp);
     sc_free(&sb);

@@ -956,9 +956,14 @@ static void signals(gen *G)
         snprintf(tn, sizeof tn, "%s_T", up);
         snprintf(vn, sizeof vn, "%s_V", up);
         if (s->type == SIG_TABLE && !L->inline_values) {
+            double ts[SIG_MAXPTS], vs[SIG_MAXPTS];
+            for (int j = 0; j < s->n; j++) {
+                ts[j] = s->p[j].t;
+                vs[j] = s->p[j].v;
+            }
             out(G, "\n");
-            const_array(G, tn, s->n, s->t, "s");
-            const_array(G, vn, s->n, s->v, NULL);
+            const_array(G, tn, s->n, ts, "s");
+            const_array(G, vn, s->n, vs, NULL);
         }
         char doc[200];
         snprintf(doc, sizeof doc, "%s", G->sig[i].what);
@@ -968,9 +973,9 @@ static void signals(gen *G)
             if (L->inline_values) {
                 ind(G);
                 out(G, "v = sig_table([");
-                for (int j = 0; j < s->n; j++) out(G, "%s%s", j ? " " : "", NUM(s->t[j]));
+                for (int j = 0; j < s->n; j++) out(G, "%s%s", j ? " " : "", NUM(s->p[j].t));
                 out(G, "], [");
-                for (int j = 0; j < s->n; j++) out(G, "%s%s", j ? " " : "", NUM(s->v[j]));
+                for (int j = 0; j < s->n; j++) out(G, "%s%s", j ? " " : "", NUM(s->p[j].v));
                 out(G, "], %d, t)%s\n", s->n, SC(G));
             } else {
                 let(G, NULL, "v", "sig_table(%s, %s, %d, t)", tn, vn, s->n);

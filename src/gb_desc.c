@@ -24,7 +24,7 @@ static double load_at(const gb_params *P, double w)
 ** out, so a check that misses a case cannot change the schedule silently. */
 static int table(sl_sig *s, const double *tv, int n, const char *what, sl_err *e)
 {
-    memset(s, 0, sizeof *s);
+    sig_reset(s, SIG_CONST);
     for (int i = 0; i < n; i++)
         if (sig_table_add(s, tv[2 * i], tv[2 * i + 1]) != 0)
             return sl_seterr(e, SL_EXIT_INPUT,

@@ -7,26 +7,29 @@
 #include "laws.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 /* ---- signals ----------------------------------------------------------- */
 
+void sig_reset(sl_sig *s, int type)
+{
+    memset(s, 0, offsetof(sl_sig, p));
+    s->type = type;
+}
+
 void sig_const(sl_sig *s, double v)
 {
-    memset(s, 0, sizeof *s);
-    s->type = SIG_CONST;
+    sig_reset(s, SIG_CONST);
     s->offset = v;
 }
 
 int sig_table_add(sl_sig *s, double t, double v)
 {
-    if (s->type != SIG_TABLE) {
-        memset(s, 0, sizeof *s);
-        s->type = SIG_TABLE;
-    }
-    if (s->n >= SIG_MAXPTS || (s->n > 0 && !(t >= s->t[s->n - 1]))) return -1;
-    s->t[s->n] = t;
-    s->v[s->n] = v;
+    if (s->type != SIG_TABLE) sig_reset(s, SIG_TABLE);
+    if (s->n >= SIG_MAXPTS || (s->n > 0 && !(t >= s->p[s->n - 1].t))) return -1;
+    s->p[s->n].t = t;
+    s->p[s->n].v = v;
     s->n++;
     return 0;
 }
@@ -37,16 +40,16 @@ double sig_value(const sl_sig *s, double t)
     case SIG_CONST: return s->offset;
     case SIG_TABLE: {
         if (s->n == 0) return 0;
-        if (t <= s->t[0]) return s->v[0];
-        if (t >= s->t[s->n - 1]) return s->v[s->n - 1];
+        if (t <= s->p[0].t) return s->p[0].v;
+        if (t >= s->p[s->n - 1].t) return s->p[s->n - 1].v;
         int lo = 0, hi = s->n - 1;
         while (hi - lo > 1) {
             int mid = (lo + hi) / 2;
-            if (s->t[mid] <= t) lo = mid; else hi = mid;
+            if (s->p[mid].t <= t) lo = mid; else hi = mid;
         }
-        double dt = s->t[hi] - s->t[lo];
-        if (dt <= 0) return s->v[hi];
-        return s->v[lo] + (s->v[hi] - s->v[lo]) * (t - s->t[lo]) / dt;
+        double dt = s->p[hi].t - s->p[lo].t;
+        if (dt <= 0) return s->p[hi].v;
+        return s->p[lo].v + (s->p[hi].v - s->p[lo].v) * (t - s->p[lo].t) / dt;
     }
     case SIG_SINE:
         if (t < s->start) return s->offset;
@@ -74,22 +77,22 @@ double sig_at(sl_sig *s, double t)
     if (s->type != SIG_TABLE) return sig_value(s, t);
     int n = s->n;
     if (n == 0) return 0;
-    if (t <= s->t[0]) return s->v[0];
-    if (t >= s->t[n - 1]) return s->v[n - 1];
+    if (t <= s->p[0].t) return s->p[0].v;
+    if (t >= s->p[n - 1].t) return s->p[n - 1].v;
     int lo = s->hint;
-    if (!(lo >= 0 && lo < n - 1 && s->t[lo] <= t && t < s->t[lo + 1])) {
+    if (!(lo >= 0 && lo < n - 1 && s->p[lo].t <= t && t < s->p[lo + 1].t)) {
         int hi = n - 1;
         lo = 0;
         while (hi - lo > 1) {
             int mid = (lo + hi) / 2;
-            if (s->t[mid] <= t) lo = mid; else hi = mid;
+            if (s->p[mid].t <= t) lo = mid; else hi = mid;
         }
         s->hint = lo;
     }
     int hi = lo + 1;
-    double dt = s->t[hi] - s->t[lo];
-    if (dt <= 0) return s->v[hi];
-    return s->v[lo] + (s->v[hi] - s->v[lo]) * (t - s->t[lo]) / dt;
+    double dt = s->p[hi].t - s->p[lo].t;
+    if (dt <= 0) return s->p[hi].v;
+    return s->p[lo].v + (s->p[hi].v - s->p[lo].v) * (t - s->p[lo].t) / dt;
 }
 
 double sig_fn(void *ctx, double t, const double *x)
@@ -118,7 +121,7 @@ int sig_breaks(const sl_sig *s, double t0, double t1, double *out, int max)
     int n = 0;
     switch (s->type) {
     case SIG_TABLE:
-        for (int i = 0; i < s->n; i++) add_break(out, &n, max, s->t[i], t0, t1);
+        for (int i = 0; i < s->n; i++) add_break(out, &n, max, s->p[i].t, t0, t1);
         break;
     case SIG_SINE:
     case SIG_STEP: add_break(out, &n, max, s->start, t0, t1); break;

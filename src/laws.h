@@ -15,15 +15,24 @@
 enum { SIG_CONST, SIG_TABLE, SIG_SINE, SIG_STEP, SIG_RAMP, SIG_PULSE };
 
 #define SIG_MAXPTS 256
+typedef struct sl_sig_pt {
+    double t, v;           /* table time (increasing) and value */
+} sl_sig_pt;
+/* The header comes first and a table's points follow as (t, v) pairs, so a
+** table of a few points lives in the first few hundred bytes of its 4 KiB:
+** the signals of a model sized for the largest transmission cost a page (a
+** fault, ~10 us on this machine's VM) only for those that are used. */
 typedef struct sl_sig {
     int type;
     int n;                 /* table points */
-    double t[SIG_MAXPTS];  /* table times (increasing) */
-    double v[SIG_MAXPTS];  /* table values; held constant outside */
-    double offset, amplitude, freq_hz, phase, start, duration, width, period, height;
     int hint;              /* sig_at: the table interval of the last query (a guess) */
+    double offset, amplitude, freq_hz, phase, start, duration, width, period, height;
+    sl_sig_pt p[SIG_MAXPTS]; /* table points; values held constant outside */
 } sl_sig;
 
+/* Empties s and gives it type (SIG_*): the header only, so the points'
+** pages are not touched (the readers read points [0, n) only). */
+void sig_reset(sl_sig *s, int type);
 void sig_const(sl_sig *s, double v);
 /* Appends a table point; returns -1 when full or out of order. */
 int sig_table_add(sl_sig *s, double t, double v);

@@ -499,7 +499,7 @@ static int st_signal(nl_model *m, const char *name, toks *T)
         return err(m, "%s: unknown signal type '%s' (const table sine step ramp pulse)", what, ty);
     kvs K;
     if (parse_kvs(m, T, 1, &K) != 0) return -1;
-    memset(s, 0, sizeof *s);
+    sig_reset(s, SIG_CONST);
     if (kv_num(m, &K, "offset", 0, &s->offset) || kv_num(m, &K, "start", 0, &s->start))
         return -1;
     if (strcmp(ty, "sine") == 0) {

@@ -308,26 +308,53 @@ static void compute_metrics(acc *a, run_metrics *m)
     m->nstates = bg_nstates(M->prog);
 }
 
+/* A case's model, initial state and solver options (with its breakpoints). */
+typedef struct case_setup {
+    gb_model *M;
+    int nx;
+    double *x0, *atol;
+    sim_opts o;
+} case_setup;
+
+static int case_open(const sc_case *c, case_setup *S, sl_err *e)
+{
+    memset(S, 0, sizeof *S);
+    /* the model's tables are sized for the largest transmission: fresh pages */
+    S->M = sl_calloc_pages(sizeof *S->M);
+    if (gb_model_build(&c->P.gb, S->M, e) != 0) {
+        sl_free_pages(S->M, sizeof *S->M);
+        return -1;
+    }
+    S->nx = bg_nstates(S->M->prog);
+    S->x0 = sl_calloc((size_t)S->nx, sizeof(double));
+    S->atol = sl_calloc((size_t)S->nx, sizeof(double));
+    bg_initial_state(S->M->prog, S->x0);
+    bg_state_atol(S->M->prog, c->P.sim.atol_speed, c->P.sim.atol_torque, S->atol);
+    S->o = run_sim_opts(&c->P.sim, c->P.sim.end, S->atol);
+    S->o.breaks = S->M->breaks;
+    S->o.nbreaks = S->M->nbreaks;
+    return 0;
+}
+
+static void case_close(case_setup *S)
+{
+    free(S->x0);
+    free(S->atol);
+    gb_model_free(S->M);
+    sl_free_pages(S->M, sizeof *S->M);
+}
+
 /* Runs one case; csv may be NULL. */
 static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
                    void (*row_cb)(void *ctx, const double *row), void *ctx, sl_err *e)
 {
     memset(m, 0, sizeof *m);
-    /* the model's tables are sized for the largest transmission: fresh pages */
-    gb_model *M = sl_calloc_pages(sizeof *M);
-    int rc = -1;
-    if (gb_model_build(&c->P.gb, M, e) != 0) {
-        sl_free_pages(M, sizeof *M);
-        return -1;
-    }
-    int nx = bg_nstates(M->prog);
-    double *x0 = sl_calloc((size_t)nx, sizeof(double));
-    double *atol = sl_calloc((size_t)nx, sizeof(double));
-    bg_initial_state(M->prog, x0);
-    bg_state_atol(M->prog, c->P.sim.atol_speed, c->P.sim.atol_torque, atol);
-    sim_opts o = run_sim_opts(&c->P.sim, c->P.sim.end, atol);
-    o.breaks = M->breaks;
-    o.nbreaks = M->nbreaks;
+    case_setup S;
+    if (case_open(c, &S, e) != 0) return -1;
+    gb_model *M = S.M;
+    int rc = -1, nx = S.nx;
+    double *x0 = S.x0;
+    sim_opts o = S.o;
     o.nquad = 4 + M->nR;
     o.quad = ledger_q;
     o.quad_ctx = M;
@@ -363,10 +390,7 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
     if (rc == 0) compute_metrics(&a, m);
     m->nstates = nx;
     acc_free(&a);
-    free(x0);
-    free(atol);
-    gb_model_free(M);
-    sl_free_pages(M, sizeof *M);
+    case_close(&S);
     return rc;
 }
 
@@ -374,6 +398,35 @@ int run_case_mem(const sc_case *c, run_metrics *m, void (*row_cb)(void *ctx, con
                  void *ctx, sl_err *e)
 {
     return run_one(c, NULL, m, row_cb, ctx, e);
+}
+
+typedef struct rows_ctx {
+    gb_model *M;
+    void (*row_cb)(void *ctx, const double *row);
+    void *cb_ctx;
+} rows_ctx;
+
+static int on_row_only(void *ctx, bg_prog *p, double t, const double *x, const double *q)
+{
+    (void)p;
+    (void)q;
+    rows_ctx *r = ctx;
+    double row[GB_NCOLS];
+    gb_model_sample(r->M, t, x, row);
+    if (r->row_cb) r->row_cb(r->cb_ctx, row);
+    return 0;
+}
+
+int run_case_rows(const sc_case *c, void (*row_cb)(void *ctx, const double *row), void *ctx,
+                  sim_stats *st, sl_err *e)
+{
+    memset(st, 0, sizeof *st);
+    case_setup S;
+    if (case_open(c, &S, e) != 0) return -1;
+    rows_ctx r = {S.M, row_cb, ctx};
+    int rc = sim_run(S.M->prog, &S.o, S.x0, on_row_only, &r, st, e);
+    case_close(&S);
+    return rc;
 }
 
 /* ---- JSON writers -------------------------------------------------------- */

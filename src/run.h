@@ -66,6 +66,14 @@ sim_opts run_sim_opts(const sc_sim *S, double t_end, const double *atol);
 int run_case_mem(const sc_case *c, run_metrics *m,
                  void (*row_cb)(void *ctx, const double *row), void *ctx, sl_err *e);
 
+/* The exported C program's work (export --format c, run with --no-output),
+** in process: the model built, integrated, and every output row sampled and
+** passed to row_cb (GB_NCOLS values) -- no metrics, no energy ledger, no
+** files. The benchmarks compare it with that program's solve (same work on
+** both sides); st gets the solver's statistics. */
+int run_case_rows(const sc_case *c, void (*row_cb)(void *ctx, const double *row), void *ctx,
+                  sim_stats *st, sl_err *e);
+
 /* The text of CASE/metrics.json for a gearbox case (for the study layer). */
 void run_metrics_json(sl_buf *b, const sc_case *c, const run_metrics *m);
 

@@ -1064,7 +1064,7 @@ static int parse_table(pctx *P, const sc_kv *kv, sl_sig *out)
     if (ni < 2 || ni > SIG_MAXPTS)
         return fail_kv(P, kv, "expected 2 to %d points TIME:VALUE, e.g. 0:0, 0.5:300, 8:300",
                        SIG_MAXPTS);
-    memset(out, 0, sizeof *out);
+    sig_reset(out, SIG_CONST);
     for (int k = 0; k < ni; k++) {
         char *c = strchr(it[k], ':'), *end1, *end2;
         if (!c) return fail_kv(P, kv, "'%s': expected TIME:VALUE", it[k]);

@@ -501,8 +501,8 @@ static int schedule(tr_model *M, sl_err *e)
     /* the phases of every shift; the input torque's cut factor (power on:
     ** over the inertia phase of an upshift, over the torque phase of a
     ** downshift) and blip (power-off downshifts, over the inertia phase) */
-    memset(&M->torque, 0, sizeof M->torque);
-    memset(&M->blip, 0, sizeof M->blip);
+    sig_reset(&M->torque, SIG_CONST);
+    sig_reset(&M->blip, SIG_CONST);
     sig_table_add(&M->torque, 0, 1);
     for (int k = 0; k < t->nshifts; k++) {
         const tr_shift *S = &t->shift[k];
@@ -558,7 +558,7 @@ static int schedule(tr_model *M, sl_err *e)
     for (int el = 0; el < t->nelems; el++) {
         int on = 0;
         for (int k = 0; k < G0->neng; k++) on |= G0->eng[k] == el;
-        memset(&M->cap[el], 0, sizeof M->cap[el]);
+        sig_reset(&M->cap[el], SIG_CONST);
         sig_table_add(&M->cap[el], 0, on ? t->elem[el].capacity : 0);
     }
     /* rigid pre-simulation */
@@ -752,7 +752,7 @@ static void emit_input(bb *B, tr_model *M, sl_err *e)
         }
         return;
     }
-    memset(&M->speed, 0, sizeof M->speed);
+    sig_reset(&M->speed, SIG_CONST);
     sig_table_add(&M->speed, 0, 0);
     sig_table_add(&M->speed, D->launch_s, D->w_in);
     int js;
@@ -886,7 +886,7 @@ static void emit_output(bb *B, tr_model *M, sl_err *e)
 {
     const tr_desc *t = M->t;
     const tr_drive *D = &t->drive;
-    memset(&M->load_ramp, 0, sizeof M->load_ramp);
+    sig_reset(&M->load_ramp, SIG_CONST);
     sig_table_add(&M->load_ramp, 0, 0);
     sig_table_add(&M->load_ramp, D->launch_s, 1);
     int jo = M->j_shaft[t->output], jl;
@@ -1006,7 +1006,7 @@ int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
         ** scheduled element: trb_capacity) */
         double mu = t->elem[k].mu_factor;
         if (mu > 0 && mu != 1)
-            for (int i = 0; i < M->cap[k].n; i++) M->cap[k].v[i] = mu * M->cap[k].v[i];
+            for (int i = 0; i < M->cap[k].n; i++) M->cap[k].p[i].v = mu * M->cap[k].p[i].v;
     }
 
     /* the graph; its node order fixes the state order (bg.h) */

@@ -206,8 +206,8 @@ static void test_motor(void **st)
     char ff[1024];
     size_t w = (size_t)snprintf(ff, sizeof ff, "drive.motor_feedforward=");
     for (int i = 0; i < f->n && w < sizeof ff; i++)
-        w += (size_t)snprintf(ff + w, sizeof ff - w, "%s%.17g:%.17g", i ? ", " : "", f->t[i],
-                              f->v[i]);
+        w += (size_t)snprintf(ff + w, sizeof ff - w, "%s%.17g:%.17g", i ? ", " : "", f->p[i].t,
+                              f->p[i].v);
     gb_model_free(M);
     free(M);
     sc_free(&b);
@@ -233,8 +233,8 @@ static void test_scales(void **st)
     char cap[1024];
     size_t w = (size_t)snprintf(cap, sizeof cap, "element.CL.capacity_schedule=");
     for (int i = 0; i < f->n && w < sizeof cap; i++)
-        w += (size_t)snprintf(cap + w, sizeof cap - w, "%s%.17g:%.17g", i ? ", " : "", f->t[i],
-                              f->v[i]);
+        w += (size_t)snprintf(cap + w, sizeof cap - w, "%s%.17g:%.17g", i ? ", " : "", f->p[i].t,
+                              f->p[i].v);
     print_message("held torque %.3f N*m (nominal 313.333)\n", M->D.T_hold);
     assert_true(fabs(M->D.T_hold - 313.333) > 1);
     gb_model_free(M);
