@@ -386,6 +386,64 @@ static double input_torque_at(tr_model *M, double tm)
     return base_torque(M->t, tm) * sig_at(&M->torque, tm) + sig_at(&M->blip, tm);
 }
 
+/* ---- the pre-simulation's input torque ------------------------------------
+** The input torque is a pure function of time, constant over long spans of a
+** drive (after the launch ramp, away from the cuts and blips of the shifts):
+** the pre-simulation evaluates it once per such span. sig_span tells where a
+** signal provably returns one value: a table returns its end values beyond
+** its ends, and p[lo].v + (p[hi].v - p[lo].v)*u = p[lo].v + 0 exactly between
+** two equal finite points (not -0, which + 0 would turn into +0). */
+static int sig_span(const sl_sig *s, double tm, double *until)
+{
+    *until = INFINITY;
+    if (s->type == SIG_CONST) return 1;
+    if (s->type != SIG_TABLE) {
+        *until = tm; /* may vary: ask again at the next step */
+        return 0;
+    }
+    int n = s->n;
+    if (n == 0 || tm >= s->p[n - 1].t) return 1;
+    if (tm < s->p[0].t) {
+        *until = s->p[0].t;
+        return 1;
+    }
+    int lo = 0;
+    while (!(tm < s->p[lo + 1].t)) lo++; /* p[lo].t <= tm < p[lo + 1].t */
+    double v = s->p[lo].v;
+    *until = s->p[lo + 1].t;
+    return s->p[lo + 1].v == v && isfinite(v) && !(v == 0 && signbit(v));
+}
+
+/* Is the input torque constant over [tm, *until)? 0: it may vary before
+** *until (where it may become constant). */
+static int torque_span(const tr_model *M, double tm, double *until)
+{
+    const tr_drive *D = &M->t->drive;
+    double ub = INFINITY, uc, ux;
+    int cb;
+    if (D->has_profile) cb = sig_span(&D->profile, tm, &ub);
+    else if (!(cb = !(tm < D->launch_s))) ub = D->launch_s; /* base_torque's branch */
+    int cc = sig_span(&M->torque, tm, &uc), cx = sig_span(&M->blip, tm, &ux);
+    *until = fmin(ub, fmin(uc, ux));
+    return cb && cc && cx;
+}
+
+/* input_torque_at for the pre-simulation's times (non-decreasing): the value
+** of the span it is constant over, computed at the span's first step. */
+typedef struct tspan {
+    double end, T;
+    int cst;
+} tspan;
+
+static double presim_torque(tr_model *M, tspan *sp, double tm)
+{
+    if (!(tm < sp->end)) {
+        sp->cst = torque_span(M, tm, &sp->end);
+        if (sp->cst) sp->T = input_torque_at(M, tm);
+    }
+    return sp->cst ? sp->T : input_torque_at(M, tm);
+}
+
 static double torque_fn(void *ctx, double tm, const double *x)
 {
     (void)x;
@@ -494,6 +552,16 @@ static int schedule_inertia_first(tr_model *M, int k, double w_in, sl_err *e)
     return 0;
 }
 
+/* Does shift k's schedule read the pre-simulated input speed? (The inertia
+** phase first, or an oncoming element the scheduler drives; a one-way clutch
+** or a scheduled element comes on without it.) */
+static int reads_speed(const tr_desc *t, int k)
+{
+    const tr_shift *S = &t->shift[k];
+    const tr_element *On = &t->elem[S->on];
+    return S->order == TR_INERTIA_FIRST || !(On->type == TR_OWC || On->has_schedule);
+}
+
 static int schedule(tr_model *M, sl_err *e)
 {
     const tr_desc *t = M->t;
@@ -561,18 +629,22 @@ static int schedule(tr_model *M, sl_err *e)
         sig_reset(&M->cap[el], SIG_CONST);
         sig_table_add(&M->cap[el], 0, on ? t->elem[el].capacity : 0);
     }
-    /* rigid pre-simulation */
+    /* rigid pre-simulation, as far as the last shift that reads its speed */
+    int last = -1;
+    for (int k = 0; k < t->nshifts; k++)
+        if (reads_speed(t, k)) last = k;
     double w_in = 0, tt = 0, h = 1e-3;
+    tspan sp = {-INFINITY, 0, 0};
     int g = D->launch;
     for (int k = 0; k < t->nshifts; k++) {
         const tr_shift *S = &t->shift[k];
         trb_phase *P = &M->ph[k];
-        double Jg = gear_inertia(M, g);
+        double Jg = k <= last ? gear_inertia(M, g) : 0;
         double t_plan = S->order == TR_INERTIA_FIRST ? S->start : P->torque_end;
         double ratio = t->gear[g].ratio, c_eng = D->c_engine, launch_s = D->launch_s;
-        while (tt < t_plan) {
+        while (k <= last && tt < t_plan) {
             double w_out = w_in / ratio;
-            double Tin = input_torque_at(M, tt) - c_eng * w_in;
+            double Tin = presim_torque(M, &sp, tt) - c_eng * w_in;
             double Tl = tt < launch_s ? load_at_output(t, w_out) * tt / launch_s
                                       : load_at_output(t, w_out);
             w_in += h * (Tin - Tl / ratio) / Jg;
@@ -643,12 +715,14 @@ static int schedule(tr_model *M, sl_err *e)
         }
         /* on to the new gear: the output keeps its speed */
         (void)w_out;
-        while (tt < P->lock_design) {
-            double Tin = input_torque_at(M, tt) - c_eng * w_in;
-            w_in += h * (Tin - load_at_output(t, w_in / ratio) / ratio) / Jg;
-            tt += h;
+        if (k < last) {
+            while (tt < P->lock_design) {
+                double Tin = presim_torque(M, &sp, tt) - c_eng * w_in;
+                w_in += h * (Tin - load_at_output(t, w_in / ratio) / ratio) / Jg;
+                tt += h;
+            }
+            w_in = w_in / t->gear[g].ratio * t->gear[S->to].ratio;
         }
-        w_in = w_in / t->gear[g].ratio * t->gear[S->to].ratio;
         g = S->to;
     }
     return 0;
