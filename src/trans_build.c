@@ -213,19 +213,32 @@ static void planet_row(const tr_desc *t, int s, int k, double *row)
 
 static int nplanet_types(const tr_gearset *G) { return G->type == TR_SIMPLE ? 1 : 2; }
 
-/* Load torque at the output shaft for output speed w (N*m, resisting). */
-static double load_at_output(const tr_desc *t, double w)
+/* The vehicle's rolling and grade force, N (0 without a vehicle). */
+static double grade_force(const tr_desc *t)
+{
+    if (!t->veh.present) return 0;
+    const tr_vehicle *V = &t->veh;
+    double th = atan(V->grade_pct / 100);
+    return V->mass * 9.81 * (V->crr * cos(th) + sin(th));
+}
+
+/* Load torque at the output shaft for output speed w (N*m, resisting), with
+** F0 = grade_force(t) (the pre-simulation computes it once). */
+static double load_with(const tr_desc *t, double F0, double w)
 {
     if (t->veh.present) {
         const tr_vehicle *V = &t->veh;
         double ww = w / V->final_drive, r = V->wheel_r;
-        double th = atan(V->grade_pct / 100);
-        double F = V->mass * 9.81 * (V->crr * cos(th) + sin(th)) +
-                   0.5 * V->rho_air * V->cd_a * ww * r * ww * r;
+        double F = F0 + 0.5 * V->rho_air * V->cd_a * ww * r * ww * r;
         return F * r / V->final_drive;
     }
     const tr_drive *D = &t->drive;
     return D->load_torque + D->load_c1 * w + D->load_c2 * w * fabs(w);
+}
+
+static double load_at_output(const tr_desc *t, double w)
+{
+    return load_with(t, grade_force(t), w);
 }
 
 /* Effective inertia at the input of gear g (rigid, per unit input speed). */
@@ -635,6 +648,7 @@ static int schedule(tr_model *M, sl_err *e)
         if (reads_speed(t, k)) last = k;
     double w_in = 0, tt = 0, h = 1e-3;
     tspan sp = {-INFINITY, 0, 0};
+    double F0 = grade_force(t);
     int g = D->launch;
     for (int k = 0; k < t->nshifts; k++) {
         const tr_shift *S = &t->shift[k];
@@ -645,8 +659,8 @@ static int schedule(tr_model *M, sl_err *e)
         while (k <= last && tt < t_plan) {
             double w_out = w_in / ratio;
             double Tin = presim_torque(M, &sp, tt) - c_eng * w_in;
-            double Tl = tt < launch_s ? load_at_output(t, w_out) * tt / launch_s
-                                      : load_at_output(t, w_out);
+            double Tl = tt < launch_s ? load_with(t, F0, w_out) * tt / launch_s
+                                      : load_with(t, F0, w_out);
             w_in += h * (Tin - Tl / ratio) / Jg;
             if (w_in < 0) w_in = 0;
             tt += h;
@@ -718,7 +732,7 @@ static int schedule(tr_model *M, sl_err *e)
         if (k < last) {
             while (tt < P->lock_design) {
                 double Tin = presim_torque(M, &sp, tt) - c_eng * w_in;
-                w_in += h * (Tin - load_at_output(t, w_in / ratio) / ratio) / Jg;
+                w_in += h * (Tin - load_with(t, F0, w_in / ratio) / ratio) / Jg;
                 tt += h;
             }
             w_in = w_in / t->gear[g].ratio * t->gear[S->to].ratio;
