@@ -141,7 +141,7 @@ int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
     double th_end = ts + dd * (1 + P->hold_margin);
     double cap[] = {0, 0, ts, 0, ts + P->ramp_fraction * dd, D->T_hold, th_end, D->T_hold,
                     th_end + 0.2, P->cap_max};
-    if (table(&C->schedule, cap, 5, "the clutch capacity schedule", e) != 0) return -1;
+    if (table(&t->schedule[EL_CL], cap, 5, "the clutch capacity schedule", e) != 0) return -1;
     C->has_schedule = 1;
     snprintf(O->name, sizeof O->name, "OWC");
     O->type = TR_OWC;
@@ -174,7 +174,7 @@ int gb_desc(const gb_params *P, const gb_derived *D, tr_desc *t, sl_err *e)
         double Tsh = (D->kappa - 1) * D->T_hold;
         double ff[] = {0, 0, tl, Tlow, ts - P->b_pre, Tlow, ts, Tlow * (1 - P->b_cut),
                        ts + P->ramp_fraction * dd, Tsh, ts + dd, Tsh, ts + dd + 0.3, Thigh};
-        if (table(&R->motor_ff, ff, 7, "Scheme B's feed-forward torque", e) != 0) return -1;
+        if (table(&t->motor_ff, ff, 7, "Scheme B's feed-forward torque", e) != 0) return -1;
     } else {
         R->speed_input = 1;
     }

@@ -44,7 +44,6 @@ typedef struct gb_model {
     gb_params P;
     gb_derived D;
     tr_desc *t;               /* the description (heap) */
-    tr_model tm;              /* the one builder's model of t */
     bg_graph *g;              /* = tm.g */
     bg_prog *prog;            /* = tm.prog */
     sl_sig *s_in, *s_cap, *s_load, *s_tff;  /* input speed, clutch capacity, load ramp,
@@ -58,6 +57,7 @@ typedef struct gb_model {
     const double *breaks;     /* schedule breakpoints (tm.breaks) */
     int nbreaks;
     int probes_set;           /* gb_model_sample's probes are set (bg_set_probes) */
+    tr_model tm;              /* the one builder's model of t (last: its tables are large) */
 } gb_model;
 
 /* gb_derive, gb_desc, trb_build. m must be zeroed; not movable afterwards. */

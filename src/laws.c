@@ -24,6 +24,12 @@ void sig_const(sl_sig *s, double v)
     s->offset = v;
 }
 
+void sig_copy(sl_sig *dst, const sl_sig *src)
+{
+    size_t n = src->n > 0 ? (size_t)(src->n < SIG_MAXPTS ? src->n : SIG_MAXPTS) : 0;
+    memcpy(dst, src, offsetof(sl_sig, p) + n * sizeof src->p[0]);
+}
+
 int sig_table_add(sl_sig *s, double t, double v)
 {
     if (s->type != SIG_TABLE) sig_reset(s, SIG_TABLE);

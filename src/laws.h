@@ -34,6 +34,9 @@ typedef struct sl_sig {
 ** pages are not touched (the readers read points [0, n) only). */
 void sig_reset(sl_sig *s, int type);
 void sig_const(sl_sig *s, double v);
+/* *dst = *src as the readers see it: the header and points [0, n) (the
+** unused points' pages are not touched). */
+void sig_copy(sl_sig *dst, const sl_sig *src);
 /* Appends a table point; returns -1 when full or out of order. */
 int sig_table_add(sl_sig *s, double t, double v);
 double sig_value(const sl_sig *s, double t);

@@ -774,7 +774,7 @@ static int parse_elements(pctx *P)
         const sc_kv *ck = get(P, secs[i], "capacity_schedule");
         if (ck) {
             if (E->type == TR_OWC) return fail_kv(P, ck, "a one-way clutch has no capacity");
-            if (parse_table(P, ck, &E->schedule) != 0) return -1;
+            if (parse_table(P, ck, &t->schedule[t->nelems]) != 0) return -1;
             E->has_schedule = 1;
         }
         t->nelems++;
@@ -1186,7 +1186,7 @@ static int parse_drive(pctx *P)
     if (num(P, "drive", "output_damping_Nms_rad", 20, 0, 1e7, &D->c_output) != 0) return -1;
     const sc_kv *pk = get(P, "drive", "torque_profile");
     if (pk) {
-        if (parse_table(P, pk, &D->profile) != 0) return -1;
+        if (parse_table(P, pk, &t->profile) != 0) return -1;
         D->has_profile = 1;
         /* the profile replaces the constant torque (a base file's, or one in
         ** the same file: a run directory's scenario.ini holds the merged keys);
@@ -1204,7 +1204,7 @@ static int parse_drive(pctx *P)
     if (num(P, "drive", "motor_ki", 2, 0, 1e6, &D->motor_ki) != 0) return -1;
     if (num(P, "drive", "motor_max_torque_Nm", 2000, 1, 1e6, &D->motor_tmax) != 0) return -1;
     const sc_kv *fk = get(P, "drive", "motor_feedforward");
-    if (fk && parse_table(P, fk, &D->motor_ff) != 0) return -1;
+    if (fk && parse_table(P, fk, &t->motor_ff) != 0) return -1;
     if (num(P, "drive", "input_speed_rad_s", 628, 0, 1e5, &D->w_in) != 0) return -1;
     if (num(P, "drive", "input_shaft_stiffness_Nm_rad", 3e4, 1, 1e10, &D->k_in) != 0) return -1;
     if (num(P, "drive", "input_shaft_damping_Nms_rad", 1, 0, 1e7, &D->c_in) != 0) return -1;
@@ -1244,7 +1244,7 @@ static int parse_drive(pctx *P)
             /* the class: up or down by |ratio|, power on or off by the engine
             ** torque at the start; the order follows from it unless given */
             S->upshift = fabs(t->gear[S->to].ratio) < fabs(t->gear[S->from].ratio);
-            double T0 = D->has_profile ? sig_value(&D->profile, S->start) : D->torque;
+            double T0 = D->has_profile ? sig_value(&t->profile, S->start) : D->torque;
             S->power_on = D->speed_input || T0 >= 0;
             if (!S->order_given)
                 S->order = S->upshift == S->power_on ? TR_TORQUE_FIRST : TR_INERTIA_FIRST;

@@ -87,8 +87,7 @@ typedef struct tr_element {
     int a, b;                 /* shafts; b = -1 for the housing */
     double capacity, kf, peak, fill_s, tau_s, ko, co;
     double mu_factor;         /* friction_factor: actual / design friction coefficient */
-    sl_sig schedule;          /* capacity_schedule (when has_schedule): replaces the scheduler */
-    int has_schedule;
+    int has_schedule;         /* capacity_schedule (tr_desc.schedule[k]) replaces the scheduler */
     tr_where at;
 } tr_element;
 
@@ -133,31 +132,36 @@ typedef struct tr_drive {
     double J_output, load_torque, load_c1, load_c2, k_output, c_output;
     double torque_fraction;   /* torque phase as a fraction of each shift */
     double torque_blip;       /* N*m added in the inertia phase of power-off downshifts */
-    sl_sig profile;           /* torque_profile: engine torque over time (when has_profile) */
-    int has_profile;
+    int has_profile;          /* torque_profile (tr_desc.profile) replaces torque and launch_s */
     int speed_input;          /* input = speed: a speed source through an input shaft */
     int motor_input;          /* input = motor: a PI speed-controlled motor through an input shaft */
     double w_in, k_in, c_in, c_load_drag;
     double motor_kp, motor_ki, motor_tmax, J_motor;
-    sl_sig motor_ff;          /* input = motor: feed-forward torque table (motor_feedforward) */
 } tr_drive;
 
+/* Sized for the largest transmission, and mostly unused by a small one: the
+** scalars come first, then the arrays by item size (the used first items of
+** the small ones share pages), the signal tables (4 KiB each) last, so a
+** model build touches few pages of it (a first touch is a page fault). */
 typedef struct tr_desc {
     char name[128];
     int input, output;        /* shafts */
     int nsets, nshafts, nelems, ngears, nshifts, nmembers;
-    tr_gearset set[TR_MAX_SETS];
-    tr_shaft shaft[TR_MAX_SHAFTS];
-    tr_element elem[TR_MAX_ELEMS];
-    tr_gear gear[TR_MAX_GEARS];
-    tr_shift shift[TR_MAX_SHIFTS];
-    int mem_set[TR_MAX_MEMBERS], mem_local[TR_MAX_MEMBERS], mem_shaft[TR_MAX_MEMBERS];
-    char mem_name[TR_MAX_MEMBERS][TR_NAME + 12];
     tr_drive drive;
     tr_vehicle veh;
     double slip_limit;        /* [limits] open_slip_rad_s per unit input (warning), 0 = none */
     double spin_limit;        /* [limits] planet_spin per unit input (warning), 0 = none */
     double s_damp, s_stiff, s_inertia;  /* scale_damping/_stiffness/_inertia (0 reads as 1) */
+    int mem_set[TR_MAX_MEMBERS], mem_local[TR_MAX_MEMBERS], mem_shaft[TR_MAX_MEMBERS];
+    char mem_name[TR_MAX_MEMBERS][TR_NAME + 12];
+    tr_gearset set[TR_MAX_SETS];
+    tr_element elem[TR_MAX_ELEMS];
+    tr_shift shift[TR_MAX_SHIFTS];
+    tr_shaft shaft[TR_MAX_SHAFTS];
+    tr_gear gear[TR_MAX_GEARS];
+    sl_sig profile;           /* drive.torque_profile: engine torque over time (has_profile) */
+    sl_sig motor_ff;          /* drive.motor_feedforward (input = motor): feed-forward torque */
+    sl_sig schedule[TR_MAX_ELEMS]; /* elem[k].capacity_schedule (when has_schedule) */
 } tr_desc;
 
 struct scenario;

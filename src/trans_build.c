@@ -383,7 +383,7 @@ static int neutral_ab(const tr_model *M, const tr_shift *S, const double *tau, d
 static double base_torque(const tr_desc *t, double tm)
 {
     const tr_drive *D = &t->drive;
-    if (D->has_profile) return sig_value(&D->profile, tm);
+    if (D->has_profile) return sig_value(&t->profile, tm);
     return tm < D->launch_s ? D->torque * tm / D->launch_s : D->torque;
 }
 
@@ -434,7 +434,7 @@ static int torque_span(const tr_model *M, double tm, double *until)
     const tr_drive *D = &M->t->drive;
     double ub = INFINITY, uc, ux;
     int cb;
-    if (D->has_profile) cb = sig_span(&D->profile, tm, &ub);
+    if (D->has_profile) cb = sig_span(&M->t->profile, tm, &ub);
     else if (!(cb = !(tm < D->launch_s))) ub = D->launch_s; /* base_torque's branch */
     int cc = sig_span(&M->torque, tm, &uc), cx = sig_span(&M->blip, tm, &ux);
     *until = fmin(ub, fmin(uc, ux));
@@ -461,6 +461,21 @@ static double torque_fn(void *ctx, double tm, const double *x)
 {
     (void)x;
     return input_torque_at(ctx, tm);
+}
+
+/* A slip-tracking window [t0, t1) of element k's law, gain K, reference r1
+** at t1; -1 when its law has TRB_MAXWIN already. */
+static int add_window(tr_model *M, int k, double t0, double t1, double K, double r1)
+{
+    trb_claw *c = &M->claw[k];
+    if (c->nwin >= TRB_MAXWIN) return -1;
+    c->t0[c->nwin] = t0;
+    c->t1[c->nwin] = t1;
+    c->K[c->nwin] = K;
+    c->r1[c->nwin] = r1;
+    c->nwin++;
+    M->win_mask |= 1u << k;
+    return 0;
 }
 
 static int sched_full(const tr_shift *S, sl_err *e)
@@ -547,13 +562,8 @@ static int schedule_inertia_first(tr_model *M, int k, double w_in, sl_err *e)
         sig_table_add(o, S->start + 0.05 * ti, Toff) || sig_table_add(o, P->sync_design, Toff) ||
         sig_table_add(o, P->lock_design, 0))
         return sched_full(S, e);
-    trb_claw *cw = &M->claw[S->off];
-    if (cw->nwin >= TRB_MAXWIN) return sched_full(S, e);
-    cw->t0[cw->nwin] = S->start;
-    cw->t1[cw->nwin] = P->sync_design;
-    cw->K[cw->nwin] = P->k_gain;
-    cw->r1[cw->nwin] = s1;
-    cw->nwin++;
+    if (add_window(M, S->off, S->start, P->sync_design, P->k_gain, s1) != 0)
+        return sched_full(S, e);
     /* oncoming: filled during the inertia phase, catches at sync, holds, full */
     sl_sig *c = &M->cap[S->on];
     double catch0 = P->sync_design - 0.03 * D;
@@ -706,13 +716,8 @@ static int schedule(tr_model *M, sl_err *e)
             int bad = sig_table_add(c, P->fill_end, 0) || sig_table_add(c, P->torque_end, Tff) ||
                       sig_table_add(c, P->lock_design, Tff) ||
                       sig_table_add(c, P->lock_design + 0.1 * S->duration, On->capacity);
-            trb_claw *cw = &M->claw[S->on];
-            if (cw->nwin >= TRB_MAXWIN) return sched_full(S, e);
-            cw->t0[cw->nwin] = P->torque_end;
-            cw->t1[cw->nwin] = P->lock_design;
-            cw->K[cw->nwin] = P->k_gain;
-            cw->r1[cw->nwin] = 0;
-            cw->nwin++;
+            if (add_window(M, S->on, P->torque_end, P->lock_design, P->k_gain, 0) != 0)
+                return sched_full(S, e);
             /* offgoing: from 1.3 x its static torque to zero over the torque phase */
             const tr_element *Off = &t->elem[S->off];
             if (Off->type != TR_OWC && !Off->has_schedule) {
@@ -848,7 +853,7 @@ static void emit_input(bb *B, tr_model *M, sl_err *e)
         js = N(B, BG_J1, "1_motor", 0);
         M->n_motor_I = N(B, BG_I, "J_motor", M->si * D->J_motor);
         L(B, js, M->n_motor_I);
-        M->motor_ff = D->motor_ff;
+        sig_copy(&M->motor_ff, &t->motor_ff);
         law_motor(&M->motor, M->sd * D->motor_kp, M->sd * D->motor_ki, D->motor_tmax, &M->motor_ff,
                   &M->speed);
         M->n_src = N(B, BG_R, "MOTOR", 0);
@@ -1012,7 +1017,7 @@ static void collect_breaks(tr_model *M)
     int nb = 0;
     nb += sig_breaks(&M->torque, 0, 1e300, M->breaks + nb, 256 - nb);
     nb += sig_breaks(&M->blip, 0, 1e300, M->breaks + nb, 256 - nb);
-    if (D->has_profile) nb += sig_breaks(&D->profile, 0, 1e300, M->breaks + nb, 256 - nb);
+    if (D->has_profile) nb += sig_breaks(&t->profile, 0, 1e300, M->breaks + nb, 256 - nb);
     else if (nb < 256) M->breaks[nb++] = D->launch_s;
     nb += sig_breaks(&M->load_ramp, 0, 1e300, M->breaks + nb, 256 - nb);
     if (D->speed_input || D->motor_input)
@@ -1020,7 +1025,7 @@ static void collect_breaks(tr_model *M)
     if (D->motor_input) nb += sig_breaks(&M->motor_ff, 0, 1e300, M->breaks + nb, 256 - nb);
     for (int k = 0; k < t->nelems; k++) {
         nb += sig_breaks(&M->cap[k], 0, 1e300, M->breaks + nb, 256 - nb);
-        for (int w = 0; w < M->claw[k].nwin && nb < 254; w++) {
+        for (int w = 0; (M->win_mask >> k & 1) && w < M->claw[k].nwin && nb < 254; w++) {
             M->breaks[nb++] = M->claw[k].t0[w];
             M->breaks[nb++] = M->claw[k].t1[w];
         }
@@ -1082,14 +1087,11 @@ int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
     } else {
         M->J_load = M->si * D->J_output;
     }
-    for (int k = 0; k < t->nelems; k++) {
-        trb_claw *c = &M->claw[k];
-        memset(c, 0, sizeof *c);
-    }
+    /* M is zeroed: every claw[k] has no window (claw[k] is touched only when used) */
     if (schedule(M, e) != 0) return -1;
     for (int k = 0; k < t->nelems; k++) {
         if (!t->elem[k].has_schedule) continue;
-        M->cap[k] = t->elem[k].schedule;
+        sig_copy(&M->cap[k], &t->schedule[k]);
         /* friction_factor: the element delivers mu x the commanded capacity (a
         ** scheduled element: trb_capacity) */
         double mu = t->elem[k].mu_factor;

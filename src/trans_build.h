@@ -75,16 +75,11 @@ typedef struct trb_phase {
 } trb_phase;
 
 typedef struct tr_model {
+    /* the small fields a build and a solve use first; the laws and the
+    ** signal tables (4 KiB each) after them, so a build touches few pages */
     const tr_desc *t;
     bg_graph *g;
     bg_prog *prog;
-    trb_claw claw[TR_MAX_ELEMS];
-    bg_law owc[TR_MAX_ELEMS], load, out_drag, motor;
-    bg_law plain[TR_MAX_ELEMS];   /* elements with an explicit capacity_schedule (laws.h clutch) */
-    sl_sig speed;                 /* drive.input = speed | motor: the source's (set) speed */
-    sl_sig motor_ff;              /* drive.input = motor: the feed-forward torque */
-    sl_sig cap[TR_MAX_ELEMS], torque, load_ramp;  /* torque: the cut factor of the inertia phases */
-    sl_sig blip;                  /* N*m added to the engine torque (power-off downshifts) */
     int j_shaft[TR_MAX_SHAFTS], n_shaft_I[TR_MAX_SHAFTS];
     int n_planet_I[TR_MAX_SETS][2];
     int j_planet[TR_MAX_SETS][2], j_load;  /* planet and load 1-junctions (j_load -1: vehicle) */
@@ -92,13 +87,26 @@ typedef struct tr_model {
     int n_src, n_load, n_kout, n_rout, n_load_I;
     int n_kin, n_rin, n_motor_I;  /* input shaft spring/damper, motor rotor (-1 if none) */
     int n_mesh_K[TR_MAX_SETS][4], n_mesh_R[TR_MAX_SETS][4];  /* every mesh's spring, damper */
-    int n_R[96], nR;
+    int nR;
     int x_load;               /* state index of the load (wheel) momentum */
-    double J_shaft[TR_MAX_SHAFTS], J_planet[TR_MAX_SETS][2], J_load;  /* scaled */
+    unsigned win_mask;        /* bit k: claw[k] has slip-tracking windows */
+    double J_planet[TR_MAX_SETS][2], J_load;  /* scaled (J_shaft below) */
     double sd, sk, si;        /* the description's damping, stiffness, inertia scale factors */
+    int nbreaks;
+    bg_law load, out_drag, motor;
     trb_phase ph[TR_MAX_SHIFTS];
     double breaks[256];
-    int nbreaks;
+    bg_law owc[TR_MAX_ELEMS];
+    bg_law plain[TR_MAX_ELEMS];   /* elements with an explicit capacity_schedule (laws.h clutch) */
+    int n_R[96];                  /* the dissipative elements (nR) */
+    double J_shaft[TR_MAX_SHAFTS];  /* scaled */
+    sl_sig cap[TR_MAX_ELEMS];     /* every element's capacity (a few points each) */
+    sl_sig torque, blip;          /* torque: the cut factor of the inertia phases; blip: N*m
+                                  ** added to the engine torque (power-off downshifts) */
+    sl_sig load_ramp;
+    sl_sig speed;                 /* drive.input = speed | motor: the source's (set) speed */
+    sl_sig motor_ff;              /* drive.input = motor: the feed-forward torque */
+    trb_claw claw[TR_MAX_ELEMS];  /* the scheduled elements' laws */
 } tr_model;
 
 /* Builds and compiles the graph and the schedule of t (which must outlive

@@ -202,7 +202,7 @@ static void test_motor(void **st)
     if (gb_model_build(&b->cases[0].P.gb, M, &e) != 0) fail_msg("%s", e.msg);
     assert_non_null(M->s_tff);
     assert_int_equal(bg_nstates(M->prog), 14);
-    const sl_sig *f = &M->t->drive.motor_ff;
+    const sl_sig *f = &M->t->motor_ff;
     char ff[1024];
     size_t w = (size_t)snprintf(ff, sizeof ff, "drive.motor_feedforward=");
     for (int i = 0; i < f->n && w < sizeof ff; i++)
@@ -229,7 +229,7 @@ static void test_scales(void **st)
     scenario *b = load("scenarios/baseline.ini", bs, 3);
     gb_model *M = sl_calloc(1, sizeof *M);
     if (gb_model_build(&b->cases[0].P.gb, M, &e) != 0) fail_msg("%s", e.msg);
-    const sl_sig *f = &M->t->elem[0].schedule;
+    const sl_sig *f = &M->t->schedule[0];
     char cap[1024];
     size_t w = (size_t)snprintf(cap, sizeof cap, "element.CL.capacity_schedule=");
     for (int i = 0; i < f->n && w < sizeof cap; i++)
