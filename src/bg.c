@@ -128,6 +128,11 @@ struct bg_prog {
     /* output probes (bg_set_probes): the ops they depend on, and where
     ** each one reads: out[i] = pr_sg[i] * vs[pr_slot[i]] */
     struct rprog *prun;
+    /* bg_roots_lean: the ops the root laws' inputs depend on, and where each
+    ** root law reads its input: lawval[rt_law[i]] = rt_sg[i] * vs[rt_slot[i]] */
+    struct rprog *proot;
+    int nrt, *rt_law, *rt_slot;
+    double *rt_sg, *rt_xd;
     int npr;
     int *pr_kind, *pr_id, *pr_slot;
     double *pr_sg;
@@ -574,6 +579,9 @@ void bg_prog_free(bg_prog **pp)
     free(p->blk);
     rprog_free(&p->run);
     rprog_free(&p->prun);
+    rprog_free(&p->proot);
+    free(p->rt_law);
+    free(p->rt_sg);
     free(p->pr_kind);
     free(p->pr_sg);
     free(p->fsrc);
@@ -1779,6 +1787,8 @@ void bg_eval_all(bg_prog *p, double t, const double *x)
 ** in the whole program from the same operands, so each probe is bit-identical
 ** to the accessor after bg_eval_all. With eliminated inertias (their efforts
 ** need the accelerations: bg_eval_all's second pass) the whole program runs. */
+static rprog *subset_prog(bg_prog *p, unsigned char *need);
+
 void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id)
 {
     free(p->pr_kind);
@@ -1808,6 +1818,17 @@ void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id)
         p->pr_sg[i] = sg;
         need[slot] = 1;
     }
+    rprog_free(&p->prun);
+    p->prun = subset_prog(p, need);
+    free(need);
+}
+
+/* The ops the slots marked in need depend on (walking the program backwards
+** from them; need is extended on the way), in the program's order: the
+** same ops on the same operands, so every needed slot is bit-identical to
+** the whole program's. */
+static rprog *subset_prog(bg_prog *p, unsigned char *need)
+{
     unsigned char *keep = sl_calloc((size_t)p->nfops + 1, 1);
     for (int j = p->nfops - 1; j >= 0; j--) {
         const fop *o = &p->fops[j];
@@ -1817,10 +1838,9 @@ void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id)
         int one, ns = fast_operands(p, o, &src, &one);
         for (int k = 0; k < ns; k++) need[src[k]] = 1;
     }
-    rprog_free(&p->prun);
-    p->prun = rprog_build(p, p->fops, p->nfops, keep);
+    rprog *r = rprog_build(p, p->fops, p->nfops, keep);
     free(keep);
-    free(need);
+    return r;
 }
 
 void bg_probe_eval(bg_prog *p, double t, const double *x, double *out)
@@ -1850,6 +1870,57 @@ void bg_roots(bg_prog *p, double t, const double *x, double *gout)
         const bg_law *L = p->g->nodes[p->lawnode[l]].law;
         if (L->cls->nroots && L->cls->roots)
             L->cls->roots(L, t, p->lawval[l], x + p->lawz[l], gout + p->lawroot[l]);
+    }
+}
+
+/* The root laws' input slots (from their law ops) and the program of the
+** ops those depend on. */
+static void roots_prog(bg_prog *p)
+{
+    unsigned char *need = sl_calloc((size_t)p->nvs, 1);
+    p->rt_law = sl_malloc(sizeof(int) * (size_t)(2 * p->nlaw + 1));
+    p->rt_slot = p->rt_law + p->nlaw;
+    p->rt_sg = sl_calloc((size_t)(p->nlaw + p->nx) + 1, sizeof(double));
+    p->rt_xd = p->rt_sg + p->nlaw;
+    p->nrt = 0;
+    for (int j = 0; j < p->nfops; j++) {
+        const fop *o = &p->fops[j];
+        const bg_law *L = p->g->nodes[o->node].law;
+        if (o->type != F_LAW || !L->cls->nroots || !L->cls->roots) continue;
+        p->rt_law[p->nrt] = o->li;
+        p->rt_slot[p->nrt] = o->a;
+        p->rt_sg[p->nrt++] = o->sg;
+        need[o->a] = 1;
+    }
+    int nroot_laws = 0;
+    for (int l = 0; l < p->nlaw; l++) {
+        const bg_law *L = p->g->nodes[p->lawnode[l]].law;
+        nroot_laws += L->cls->nroots && L->cls->roots;
+    }
+    if (nroot_laws != p->nrt) p->nrt = -1; /* a root law without its op: bg_roots */
+    p->proot = subset_prog(p, need);
+    free(need);
+}
+
+void bg_roots_lean(bg_prog *p, double t, const double *x, double *gout)
+{
+    if (p->nD > 0 || cache_hit(p, t, x)) {
+        bg_roots(p, t, x, gout);
+        return;
+    }
+    if (!p->proot) roots_prog(p);
+    if (p->nrt < 0) {
+        bg_roots(p, t, x, gout);
+        return;
+    }
+    run_prog(p, p->proot, t, x, p->rt_xd);
+    p->cache_ok = 0; /* the slots are partly this point's now */
+    const double *vs = p->vs;
+    for (int i = 0; i < p->nrt; i++) p->lawval[p->rt_law[i]] = p->rt_sg[i] * vs[p->rt_slot[i]];
+    for (int i = 0; i < p->nrt; i++) {
+        int l = p->rt_law[i];
+        const bg_law *L = p->g->nodes[p->lawnode[l]].law;
+        L->cls->roots(L, t, p->lawval[l], x + p->lawz[l], gout + p->lawroot[l]);
     }
 }
 

@@ -135,6 +135,11 @@ void bg_invalidate(bg_prog *p);
 /* Root functions of all laws; count and evaluation. */
 int bg_nroots(const bg_prog *p);
 void bg_roots(bg_prog *p, double t, const double *x, double *g);
+/* bg_roots, bit for bit, running only the ops the root laws' inputs depend
+** on: for a caller that reads nothing else of this point's evaluation (bg_roots
+** leaves the whole evaluation cached for the quadratures that follow it;
+** this one leaves the cache invalid). */
+void bg_roots_lean(bg_prog *p, double t, const double *x, double *g);
 /* Calls every law's event callback at (t, x); returns how many modes changed. */
 int bg_events(bg_prog *p, double t, const double *x);
 

@@ -66,7 +66,11 @@ static int f_rhs(realtype t, N_Vector y, N_Vector yd, void *ud)
 static int f_roots(realtype t, N_Vector y, realtype *g, void *ud)
 {
     simctx *c = ud;
-    bg_roots(c->p, t, N_VGetArrayPointer(y), g);
+    /* with quadratures the step's powers come from this point's evaluation
+    ** (see the top of the file): keep it whole; without, evaluate only what
+    ** the root functions read */
+    if (c->o->quad) bg_roots(c->p, t, N_VGetArrayPointer(y), g);
+    else bg_roots_lean(c->p, t, N_VGetArrayPointer(y), g);
     return 0;
 }
 

@@ -15,11 +15,14 @@
 #include <cmocka.h>
 
 #include "bg.h"
+#include "gb_desc.h"
 #include "gearbox.h"
 #include "laws.h"
 #include "run.h"
 #include "scenario.h"
 #include "sim.h"
+#include "trans.h"
+#include "trans_build.h"
 
 #define assert_near(a, b, tol)                                                                \
     do {                                                                                      \
@@ -407,6 +410,84 @@ static void test_parameter_trends(void **st)
     }
 }
 
+/* ---- lean root functions ---------------------------------------------------- */
+
+typedef struct lean_cmp {
+    int nr;
+    long points, differ;
+} lean_cmp;
+
+static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+/* At every output point (an interpolated state, a point of no evaluation so
+** far) and with the cache of the point's whole evaluation: bg_roots_lean
+** gives bg_roots' values bit for bit. */
+static int lean_out(void *ctx, bg_prog *p, double t, const double *x, const double *q)
+{
+    (void)q;
+    lean_cmp *c = ctx;
+    double g0[64], g1[64], g2[64];
+    bg_invalidate(p);
+    bg_roots_lean(p, t, x, g1);  /* fresh point: the subset program */
+    bg_roots(p, t, x, g0);       /* the whole evaluation, cached */
+    bg_roots_lean(p, t, x, g2);  /* cache hit */
+    bg_invalidate(p);
+    int differ = 0;
+    for (int i = 0; i < c->nr; i++) differ |= !same_bits(g0[i], g1[i]) || !same_bits(g0[i], g2[i]);
+    c->differ += differ;
+    c->points++;
+    return 0;
+}
+
+static void lean_roots_of(bg_prog *p, double end, const double *breaks, int nbreaks,
+                          const char *what)
+{
+    lean_cmp c = {bg_nroots(p), 0, 0};
+    assert_true(c.nr > 0 && c.nr <= 64);
+    int nx = bg_nstates(p);
+    double *x0 = calloc((size_t)nx, sizeof(double)), *atol = calloc((size_t)nx, sizeof(double));
+    bg_initial_state(p, x0);
+    bg_state_atol(p, 1e-6, 1e-3, atol);
+    sc_sim S = {0};
+    S.rtol = 1e-6;
+    S.output_dt = 0.01;
+    S.end = end;
+    sim_opts o = run_sim_opts(&S, end, atol);
+    o.breaks = breaks;
+    o.nbreaks = nbreaks;
+    sim_stats ss;
+    sl_err e = {0};
+    assert_int_equal(sim_run(p, &o, x0, lean_out, &c, &ss, &e), 0);
+    if (c.differ) fail_msg("%s: %ld of %ld points' root functions differ", what, c.differ, c.points);
+    assert_true(c.points > 100);
+    assert_true(ss.root_events > 0);
+    free(x0);
+    free(atol);
+}
+
+static void test_roots_lean(void **st)
+{
+    (void)st;
+    sl_err e = {0};
+    scenario *s = sc_load("scenarios/baseline.ini", NULL, 0, &e);
+    if (!s) fail_msg("%s", e.msg);
+    gb_model *M = calloc(1, sizeof *M);
+    assert_int_equal(gb_model_build(&s->cases[0].P.gb, M, &e), 0);
+    lean_roots_of(M->prog, s->cases[0].P.sim.end, M->breaks, M->nbreaks, "baseline");
+    gb_model_free(M);
+    free(M);
+    sc_free(&s);
+    /* a transmission: the scheduler's clutch laws, a one-way clutch, 7 shifts */
+    s = sc_load("scenarios/transmissions/zf8hp.ini", NULL, 0, &e);
+    if (!s) fail_msg("%s", e.msg);
+    tr_model *T = calloc(1, sizeof *T);
+    assert_int_equal(trb_build(s->trans, T, &e), 0);
+    lean_roots_of(T->prog, 6, T->breaks, T->nbreaks, "zf8hp");
+    trb_free(T);
+    free(T);
+    sc_free(&s);
+}
+
 static void test_geometry_errors(void **st)
 {
     (void)st;
@@ -444,6 +525,7 @@ int main(void)
         cmocka_unit_test(test_shift_time_trend),
         cmocka_unit_test(test_parameter_trends),
         cmocka_unit_test(test_geometry_errors),
+        cmocka_unit_test(test_roots_lean),
     };
     return cmocka_run_group_tests_name("core", tests, NULL, NULL);
 }
