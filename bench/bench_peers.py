@@ -6,7 +6,9 @@ and to Octave (ode15s): same equations, rtol, per-state atol, max step, BDF
 order limit (2) and output grid.
 
 One round runs, side by side: (1) build/bench_core, the baseline solve in
-process (integration, output sampling, metrics, energy ledger; no files);
+process, two ways, each one solve in a fresh process: `rows` (integration and
+output rows sampled, the exported C program's --no-output work) and the full
+solve (the same plus the streaming metrics and the energy ledger; no files);
 (2) the whole `shiftlab run` process (start-up, solve, trajectory.csv,
 metrics, manifest); (3) the exported C program as a whole process writing
 the same trajectory.csv; (4) the C program's solve alone (--no-output:
@@ -14,12 +16,16 @@ integration and output sampling, rows not formatted); (5) the SciPy script
 process; (6) the Octave script process. Process CPU time (user + sys) comes
 from wait4 of each child; the scripts also report their own solve CPU time
 (integration and output sampling, without interpreter start-up and CSV
-writing). Medians over the rounds; ratios:
+writing). The three in-process solves (ours two ways, the C program's) take
+a few ms each and the host's noise is of that order, so each round repeats
+them --solve-reps times, interleaved. Medians over all of them; ratios:
   run_vs_exported_c     our process CPU / C process CPU            (<= 1.3)
-  solve_vs_exported_c   our in-process solve / C solve             (<= 1.2)
+  solve_vs_exported_c   our rows solve / C solve (same work)       (<= 1.2)
+  solve_metrics_vs_exported_c  our full solve (+ metrics, ledger) / C solve
   run_vs_scipy_process  SciPy process CPU / our process CPU        (>= 25)
   run_vs_octave_process Octave process CPU / our process CPU       (>= 30)
-  solve_vs_scipy, solve_vs_octave   their solve CPU / our in-process solve
+  solve_vs_scipy, solve_vs_octave   their solve CPU / our rows solve (same work)
+Our rows' column sums must equal the C program's "check" (the same rows).
 
 Usage (from the repository root, after `make all build/bench_core`):
     python3 bench/bench_peers.py [--runs 5] [--octave-runs N] [--shiftlab ./shiftlab]
@@ -103,6 +109,8 @@ def ratio(a, b):
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     ap.add_argument('--runs', type=int, default=5)
+    ap.add_argument('--solve-reps', type=int, default=9,
+                    help='in-process solves of each kind per round (interleaved)')
     ap.add_argument('--octave-runs', type=int, default=None,
                     help='runs of the Octave script (default: --runs)')
     ap.add_argument('--shiftlab', default='./shiftlab')
@@ -144,12 +152,24 @@ def main(argv):
             cexe = None
     os.makedirs(os.path.join(tmp, 'c'), exist_ok=True)
 
-    m = {k: [] for k in ('solve', 'run_cpu', 'run_wall', 'c_cpu', 'c_wall', 'c_solve',
-                         'py_cpu', 'py_solve', 'oc_cpu', 'oc_solve')}
-    sp_stats = oc_stats = c_stats = None
+    m = {k: [] for k in ('solve', 'rows', 'run_cpu', 'run_wall', 'c_cpu', 'c_wall', 'c_solve',
+                         'py_cpu', 'py_solve', 'oc_cpu', 'oc_solve', 'rows_minflt', 'c_minflt')}
+    sp_stats = oc_stats = c_stats = rows_stats = None
+    reps = max(1, a.solve_reps)
     for i in range(runs):
-        out, _, _, _ = timed([a.bench_core, a.scenario, '-', '1'])
-        m['solve'].append(last_json(out)['baseline_cpu_ms'] / 1e3)
+        for _ in range(reps):
+            out, _, _, _ = timed([a.bench_core, a.scenario, '-', '1'])
+            m['solve'].append(last_json(out)['baseline_cpu_ms'] / 1e3)
+            out, _, _, _ = timed([a.bench_core, a.scenario, 'rows', '1'])
+            rows_stats = last_json(out)
+            m['rows'].append(rows_stats['rows_cpu_ms'] / 1e3)
+            m['rows_minflt'].append(rows_stats['rows_minflt_first'])
+            if cexe:
+                out, _, _, _ = timed([cexe, '--no-output', '--stats'])
+                c_stats = last_json(out)
+                m['c_solve'].append(c_stats['solve_cpu_s'])
+                if 'solve_minflt' in c_stats:
+                    m['c_minflt'].append(c_stats['solve_minflt'])
         _, cpu, wall, _ = timed([shiftlab, 'run', a.scenario, '-o', os.path.join(tmp, 'ours'),
                                  '--quiet'])
         m['run_cpu'].append(cpu)
@@ -158,9 +178,6 @@ def main(argv):
             _, cpu, wall, _ = timed([cexe, '-o', os.path.join(tmp, 'c', 'trajectory.csv')])
             m['c_cpu'].append(cpu)
             m['c_wall'].append(wall)
-            out, _, _, _ = timed([cexe, '--no-output', '--stats'])
-            c_stats = last_json(out)
-            m['c_solve'].append(c_stats['solve_cpu_s'])
         if py:
             out, cpu, _, _ = timed([py, scripts['py'], '-o', os.path.join(tmp, 'py.csv'),
                                     '--stats'])
@@ -173,9 +190,11 @@ def main(argv):
             oc_stats = last_json(out)
             m['oc_cpu'].append(cpu)
             m['oc_solve'].append(oc_stats['solve_cpu_s'])
-        print('bench_peers: round %d/%d: solve %.1f ms, run %.1f ms CPU%s%s%s' % (
-            i + 1, runs, 1e3 * m['solve'][-1], 1e3 * m['run_cpu'][-1],
-            ', C run %.1f ms / solve %.1f ms' % (1e3 * m['c_cpu'][-1], 1e3 * m['c_solve'][-1])
+        print('bench_peers: round %d/%d: solve %.1f ms (rows %.1f ms), run %.1f ms CPU%s%s%s' % (
+            i + 1, runs, 1e3 * med(m['solve'][-reps:]), 1e3 * med(m['rows'][-reps:]),
+            1e3 * m['run_cpu'][-1],
+            ', C run %.1f ms / solve %.1f ms' % (1e3 * m['c_cpu'][-1],
+                                                  1e3 * med(m['c_solve'][-reps:]))
             if cexe else '',
             ', scipy %.2f s' % m['py_cpu'][-1] if py else '',
             ', octave %.2f s' % m['oc_cpu'][-1] if octave and i < oruns else ''),
@@ -190,17 +209,24 @@ def main(argv):
     M = {k: med(v) for k, v in m.items()}
     res = {
         'run_vs_exported_c': ratio(M['run_cpu'], M['c_cpu']),
-        'solve_vs_exported_c': ratio(M['solve'], M['c_solve']),
+        'solve_vs_exported_c': ratio(M['rows'], M['c_solve']),
+        'solve_metrics_vs_exported_c': ratio(M['solve'], M['c_solve']),
         'run_vs_scipy_process': ratio(M['py_cpu'], M['run_cpu']),
         'run_vs_octave_process': ratio(M['oc_cpu'], M['run_cpu']),
-        'solve_vs_scipy': ratio(M['py_solve'], M['solve']),
-        'solve_vs_octave': ratio(M['oc_solve'], M['solve']),
+        'solve_vs_scipy': ratio(M['py_solve'], M['rows']),
+        'solve_vs_octave': ratio(M['oc_solve'], M['rows']),
         'peers': {
             'case': a.scenario,
             'method': 'same exported equations, tolerances (rtol, per-state atol, max step, '
                       'BDF order <= 2) and output grid; CPU seconds (user + sys from wait4 for '
                       'processes); medians of interleaved rounds',
             'shiftlab_solve_cpu_s': M['solve'],
+            'shiftlab_rows_solve_cpu_s': M['rows'],
+            'shiftlab_rows_minflt': M['rows_minflt'],
+            'c_solve_minflt': M['c_minflt'],
+            'rows_check_equal': (rows_stats['check'] == c_stats['check'])
+                                if rows_stats and c_stats else None,
+            'solve_reps_per_round': reps,
             'shiftlab_process_cpu_s': M['run_cpu'],
             'shiftlab_process_wall_s': M['run_wall'],
             'c_process_cpu_s': M['c_cpu'],
@@ -224,11 +250,13 @@ def main(argv):
         },
     }
     print('\n%-34s %12s' % ('baseline case', 'CPU s'), file=sys.stderr)
-    for k, lab in (('solve', 'shiftlab solve (in process)'), ('run_cpu', 'shiftlab run (process)'),
+    for k, lab in (('rows', 'shiftlab rows solve (in process)'),
+                   ('solve', 'shiftlab solve + metrics, ledger'), ('run_cpu', 'shiftlab run (process)'),
                    ('c_solve', 'exported C solve'), ('c_cpu', 'exported C (process)'),
                    ('py_cpu', 'SciPy script (process)'), ('oc_cpu', 'Octave script (process)')):
         print('%-34s %12s' % (lab, '%.4f' % M[k] if M[k] else 'skipped'), file=sys.stderr)
-    for k in ('run_vs_exported_c', 'solve_vs_exported_c', 'run_vs_scipy_process',
+    for k in ('run_vs_exported_c', 'solve_vs_exported_c', 'solve_metrics_vs_exported_c',
+              'run_vs_scipy_process',
               'run_vs_octave_process', 'solve_vs_scipy', 'solve_vs_octave'):
         print('%-34s %12s' % (k, res[k]), file=sys.stderr)
     if a.json:
