@@ -118,7 +118,9 @@ typedef struct rowsum {
 static void sum_row(void *ctx, const double *row)
 {
     rowsum *r = ctx;
-    for (int i = 0; i < GB_NCOLS; i++) r->check += row[i];
+    double c = r->check; /* a local sum, as the C program's put_row */
+    for (int i = 0; i < GB_NCOLS; i++) c += row[i];
+    r->check = c;
     r->rows++;
 }
 

@@ -1856,7 +1856,11 @@ void bg_probe_eval(bg_prog *p, double t, const double *x, double *out)
     }
     run_prog(p, p->prun, t, x, p->xd);
     p->cache_ok = 0; /* the slots are partly this point's now */
-    for (int i = 0; i < p->npr; i++) out[i] = p->pr_sg[i] * vs[p->pr_slot[i]];
+    /* locals: out may alias p's fields as far as the compiler knows, which
+    ** would reload them at every store */
+    const double *sg = p->pr_sg;
+    const int *slot = p->pr_slot;
+    for (int i = 0, n = p->npr; i < n; i++) out[i] = sg[i] * vs[slot[i]];
 }
 
 void bg_invalidate(bg_prog *p) { p->cache_ok = 0; }

@@ -31,7 +31,18 @@ int sig_table_add(sl_sig *s, double t, double v)
     s->p[s->n].t = t;
     s->p[s->n].v = v;
     s->n++;
+    s->first = s->p[0];
+    s->last = s->p[s->n - 1];
     return 0;
+}
+
+void sig_table_scale(sl_sig *s, double k)
+{
+    for (int i = 0; i < s->n; i++) s->p[i].v = k * s->p[i].v;
+    if (s->n > 0) {
+        s->first = s->p[0];
+        s->last = s->p[s->n - 1];
+    }
 }
 
 double sig_value(const sl_sig *s, double t)
@@ -77,8 +88,8 @@ double sig_at(sl_sig *s, double t)
     if (s->type != SIG_TABLE) return sig_value(s, t);
     int n = s->n;
     if (n == 0) return 0;
-    if (t <= s->p[0].t) return s->p[0].v;
-    if (t >= s->p[n - 1].t) return s->p[n - 1].v;
+    if (t <= s->first.t) return s->first.v;
+    if (t >= s->last.t) return s->last.v;
     int lo = s->hint;
     if (!(lo >= 0 && lo < n - 1 && s->p[lo].t <= t && t < s->p[lo + 1].t)) {
         int hi = n - 1;

@@ -22,10 +22,14 @@ typedef struct sl_sig_pt {
 ** table of a few points lives in the first few hundred bytes of its 4 KiB:
 ** the signals of a model sized for the largest transmission cost a page (a
 ** fault, ~10 us on this machine's VM) only for those that are used. */
+/* The first 48 bytes (one cache line when the signal starts on one) answer
+** a table query outside the table's span: sig_at mostly reads only those
+** (in a solve the signals are cold: CVODE's vectors pass between queries). */
 typedef struct sl_sig {
     int type;
     int n;                 /* table points */
     int hint;              /* sig_at: the table interval of the last query (a guess) */
+    sl_sig_pt first, last; /* copies of p[0] and p[n - 1] (sig_table_add keeps them) */
     double offset, amplitude, freq_hz, phase, start, duration, width, period, height;
     sl_sig_pt p[SIG_MAXPTS]; /* table points; values held constant outside */
 } sl_sig;
@@ -34,8 +38,11 @@ typedef struct sl_sig {
 ** pages are not touched (the readers read points [0, n) only). */
 void sig_reset(sl_sig *s, int type);
 void sig_const(sl_sig *s, double v);
-/* Appends a table point; returns -1 when full or out of order. */
+/* Appends a table point; returns -1 when full or out of order. Tables are
+** written only through these two (they keep first and last). */
 int sig_table_add(sl_sig *s, double t, double v);
+/* Multiplies a table's values by k (in place). */
+void sig_table_scale(sl_sig *s, double k);
 double sig_value(const sl_sig *s, double t);
 /* sig_value, bit-identical, starting a table's search at the interval of the
 ** signal's last query (queries in a solve are mostly monotone in time); it

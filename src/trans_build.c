@@ -1005,8 +1005,7 @@ int trb_build(const tr_desc *t, tr_model *M, sl_err *e)
         /* friction_factor: the element delivers mu x the commanded capacity (a
         ** scheduled element: trb_capacity) */
         double mu = t->elem[k].mu_factor;
-        if (mu > 0 && mu != 1)
-            for (int i = 0; i < M->cap[k].n; i++) M->cap[k].p[i].v = mu * M->cap[k].p[i].v;
+        if (mu > 0 && mu != 1) sig_table_scale(&M->cap[k], mu);
     }
 
     /* the graph; its node order fixes the state order (bg.h) */
