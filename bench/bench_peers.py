@@ -18,7 +18,8 @@ from wait4 of each child; the scripts also report their own solve CPU time
 (integration and output sampling, without interpreter start-up and CSV
 writing). The three in-process solves (ours two ways, the C program's) take
 a few ms each and the host's noise is of that order, so each round repeats
-them --solve-reps times, interleaved. Medians over all of them; ratios:
+them --solve-reps times, interleaved (and the two processes --process-reps
+times). Medians over all of them; ratios:
   run_vs_exported_c     our process CPU / C process CPU            (<= 1.3)
   solve_vs_exported_c   our rows solve / C solve (same work)       (<= 1.2)
   solve_metrics_vs_exported_c  our full solve (+ metrics, ledger) / C solve
@@ -111,6 +112,8 @@ def main(argv):
     ap.add_argument('--runs', type=int, default=5)
     ap.add_argument('--solve-reps', type=int, default=9,
                     help='in-process solves of each kind per round (interleaved)')
+    ap.add_argument('--process-reps', type=int, default=3,
+                    help='`shiftlab run` and C program processes per round (interleaved)')
     ap.add_argument('--octave-runs', type=int, default=None,
                     help='runs of the Octave script (default: --runs)')
     ap.add_argument('--shiftlab', default='./shiftlab')
@@ -156,6 +159,7 @@ def main(argv):
                          'py_cpu', 'py_solve', 'oc_cpu', 'oc_solve', 'rows_minflt', 'c_minflt')}
     sp_stats = oc_stats = c_stats = rows_stats = None
     reps = max(1, a.solve_reps)
+    preps = max(1, a.process_reps)
     for i in range(runs):
         for _ in range(reps):
             out, _, _, _ = timed([a.bench_core, a.scenario, '-', '1'])
@@ -170,14 +174,15 @@ def main(argv):
                 m['c_solve'].append(c_stats['solve_cpu_s'])
                 if 'solve_minflt' in c_stats:
                     m['c_minflt'].append(c_stats['solve_minflt'])
-        _, cpu, wall, _ = timed([shiftlab, 'run', a.scenario, '-o', os.path.join(tmp, 'ours'),
-                                 '--quiet'])
-        m['run_cpu'].append(cpu)
-        m['run_wall'].append(wall)
-        if cexe:
-            _, cpu, wall, _ = timed([cexe, '-o', os.path.join(tmp, 'c', 'trajectory.csv')])
-            m['c_cpu'].append(cpu)
-            m['c_wall'].append(wall)
+        for _ in range(preps):
+            _, cpu, wall, _ = timed([shiftlab, 'run', a.scenario, '-o', os.path.join(tmp, 'ours'),
+                                     '--quiet'])
+            m['run_cpu'].append(cpu)
+            m['run_wall'].append(wall)
+            if cexe:
+                _, cpu, wall, _ = timed([cexe, '-o', os.path.join(tmp, 'c', 'trajectory.csv')])
+                m['c_cpu'].append(cpu)
+                m['c_wall'].append(wall)
         if py:
             out, cpu, _, _ = timed([py, scripts['py'], '-o', os.path.join(tmp, 'py.csv'),
                                     '--stats'])
@@ -192,8 +197,8 @@ def main(argv):
             m['oc_solve'].append(oc_stats['solve_cpu_s'])
         print('bench_peers: round %d/%d: solve %.1f ms (rows %.1f ms), run %.1f ms CPU%s%s%s' % (
             i + 1, runs, 1e3 * med(m['solve'][-reps:]), 1e3 * med(m['rows'][-reps:]),
-            1e3 * m['run_cpu'][-1],
-            ', C run %.1f ms / solve %.1f ms' % (1e3 * m['c_cpu'][-1],
+            1e3 * med(m['run_cpu'][-preps:]),
+            ', C run %.1f ms / solve %.1f ms' % (1e3 * med(m['c_cpu'][-preps:]),
                                                   1e3 * med(m['c_solve'][-reps:]))
             if cexe else '',
             ', scipy %.2f s' % m['py_cpu'][-1] if py else '',
@@ -227,6 +232,7 @@ def main(argv):
             'rows_check_equal': (rows_stats['check'] == c_stats['check'])
                                 if rows_stats and c_stats else None,
             'solve_reps_per_round': reps,
+            'process_reps_per_round': preps,
             'shiftlab_process_cpu_s': M['run_cpu'],
             'shiftlab_process_wall_s': M['run_wall'],
             'c_process_cpu_s': M['c_cpu'],
