@@ -575,6 +575,18 @@ static int schedule_inertia_first(tr_model *M, int k, double w_in, sl_err *e)
     return 0;
 }
 
+/* The input torque's cut factor (1 until the shifts' cuts) and blip (0):
+** built only when something reads them (an engine input, the
+** pre-simulation, a shift's cut or blip: their breakpoints), so a speed or
+** motor input (the study's gearbox) does not touch their pages. */
+static void torque_tables(tr_model *M)
+{
+    sig_reset(&M->torque, SIG_CONST);
+    sig_reset(&M->blip, SIG_CONST);
+    sig_table_add(&M->torque, 0, 1);
+    M->has_torque = 1;
+}
+
 /* Does shift k's schedule read the pre-simulated input speed? (The inertia
 ** phase first, or an oncoming element the scheduler drives; a one-way clutch
 ** or a scheduled element comes on without it.) */
@@ -592,9 +604,10 @@ static int schedule(tr_model *M, sl_err *e)
     /* the phases of every shift; the input torque's cut factor (power on:
     ** over the inertia phase of an upshift, over the torque phase of a
     ** downshift) and blip (power-off downshifts, over the inertia phase) */
-    sig_reset(&M->torque, SIG_CONST);
-    sig_reset(&M->blip, SIG_CONST);
-    sig_table_add(&M->torque, 0, 1);
+    int last = -1; /* the last shift whose schedule reads the pre-simulated speed */
+    for (int k = 0; k < t->nshifts; k++)
+        if (reads_speed(t, k)) last = k;
+    if (!(D->speed_input || D->motor_input) || last >= 0) torque_tables(M);
     for (int k = 0; k < t->nshifts; k++) {
         const tr_shift *S = &t->shift[k];
         trb_phase *P = &M->ph[k];
@@ -628,6 +641,7 @@ static int schedule(tr_model *M, sl_err *e)
         }
         double w = c1 - c0;
         if (S->power_on && D->torque_reduction > 0) {
+            if (!M->has_torque) torque_tables(M);
             if (sig_table_add(&M->torque, c0, 1) ||
                 sig_table_add(&M->torque, c0 + 0.1 * w, 1 - D->torque_reduction) ||
                 sig_table_add(&M->torque, c1, 1 - D->torque_reduction) ||
@@ -636,6 +650,7 @@ static int schedule(tr_model *M, sl_err *e)
                                  "the torque schedule", S->at.file, S->at.line);
         }
         if (!S->power_on && !S->upshift && D->torque_blip > 0) {
+            if (!M->has_torque) torque_tables(M);
             if (sig_table_add(&M->blip, c0, 0) ||
                 sig_table_add(&M->blip, c0 + 0.1 * w, D->torque_blip) ||
                 sig_table_add(&M->blip, c1, D->torque_blip) ||
@@ -653,9 +668,6 @@ static int schedule(tr_model *M, sl_err *e)
         sig_table_add(&M->cap[el], 0, on ? t->elem[el].capacity : 0);
     }
     /* rigid pre-simulation, as far as the last shift that reads its speed */
-    int last = -1;
-    for (int k = 0; k < t->nshifts; k++)
-        if (reads_speed(t, k)) last = k;
     double w_in = 0, tt = 0, h = 1e-3;
     tspan sp = {-INFINITY, 0, 0};
     double F0 = grade_force(t);
@@ -1015,8 +1027,10 @@ static void collect_breaks(tr_model *M)
     const tr_desc *t = M->t;
     const tr_drive *D = &t->drive;
     int nb = 0;
-    nb += sig_breaks(&M->torque, 0, 1e300, M->breaks + nb, 256 - nb);
-    nb += sig_breaks(&M->blip, 0, 1e300, M->breaks + nb, 256 - nb);
+    if (M->has_torque) {
+        nb += sig_breaks(&M->torque, 0, 1e300, M->breaks + nb, 256 - nb);
+        nb += sig_breaks(&M->blip, 0, 1e300, M->breaks + nb, 256 - nb);
+    }
     if (D->has_profile) nb += sig_breaks(&t->profile, 0, 1e300, M->breaks + nb, 256 - nb);
     else if (nb < 256) M->breaks[nb++] = D->launch_s;
     nb += sig_breaks(&M->load_ramp, 0, 1e300, M->breaks + nb, 256 - nb);

@@ -90,6 +90,7 @@ typedef struct tr_model {
     int nR;
     int x_load;               /* state index of the load (wheel) momentum */
     unsigned win_mask;        /* bit k: claw[k] has slip-tracking windows */
+    int has_torque;           /* torque and blip are built (else nothing reads them) */
     double J_planet[TR_MAX_SETS][2], J_load;  /* scaled (J_shaft below) */
     double sd, sk, si;        /* the description's damping, stiffness, inertia scale factors */
     int nbreaks;
@@ -116,7 +117,8 @@ int trb_build(const tr_desc *t, tr_model *m, sl_err *e);
 void trb_free(tr_model *m);
 
 /* Engine torque at time t: the drive's profile (or ramp) times the cut of
-** the shifts, plus the blips of power-off downshifts. */
+** the shifts, plus the blips of power-off downshifts (a model with an engine
+** input, or has_torque). */
 double trb_input_torque(const tr_model *m, double t);
 
 /* Capacity of element k at time t for slip w and hold state z (for tests). */
