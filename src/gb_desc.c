@@ -203,8 +203,8 @@ int gb_model_build(const gb_params *P, gb_model *M, sl_err *e)
     M->s_cap = &T->cap[EL_CL];
     M->s_load = &T->load_ramp;
     M->s_tff = M->t->drive.motor_input ? &T->motor_ff : NULL;
-    M->clutch = &T->plain[EL_CL];
-    M->owc = &T->owc[EL_OWC];
+    M->clutch = &T->law[EL_CL];
+    M->owc = &T->law[EL_OWC];
     M->n_src = T->n_src;
     M->n_sun = T->n_shaft_I[SH_SUN];
     M->n_p1 = T->n_planet_I[0][0];

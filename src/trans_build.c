@@ -950,11 +950,11 @@ static void emit_element(bb *B, tr_model *M, int k, sl_err *e)
     bg_law *law;
     char buf[96];
     if (E->type == TR_OWC) {
-        law_owc(&M->owc[k], M->sk * E->ko, M->sd * E->co);
-        law = &M->owc[k];
+        law_owc(&M->law[k], M->sk * E->ko, M->sd * E->co);
+        law = &M->law[k];
     } else if (E->has_schedule) {
-        law_clutch(&M->plain[k], E->kf, E->peak, E->tau_s, &M->cap[k]);
-        law = &M->plain[k];
+        law_clutch(&M->law[k], E->kf, E->peak, E->tau_s, &M->cap[k]);
+        law = &M->law[k];
     } else {
         trb_claw *c = &M->claw[k];
         c->base.cls = E->tau_s > 0 ? &TR_CLAW_LAG : &TR_CLAW;

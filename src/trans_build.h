@@ -75,8 +75,9 @@ typedef struct trb_phase {
 } trb_phase;
 
 typedef struct tr_model {
-    /* the small fields a build and a solve use first; the laws and the
-    ** signal tables (4 KiB each) after them, so a build touches few pages */
+    /* the small fields a build and a solve use first, then the laws and the
+    ** arrays whose first items are used, the signal tables (4 KiB each)
+    ** after them: a build touches few pages (a first touch is a fault) */
     const tr_desc *t;
     bg_graph *g;
     bg_prog *prog;
@@ -87,26 +88,25 @@ typedef struct tr_model {
     int n_src, n_load, n_kout, n_rout, n_load_I;
     int n_kin, n_rin, n_motor_I;  /* input shaft spring/damper, motor rotor (-1 if none) */
     int n_mesh_K[TR_MAX_SETS][4], n_mesh_R[TR_MAX_SETS][4];  /* every mesh's spring, damper */
-    int nR;
+    int n_R[96], nR;
     int x_load;               /* state index of the load (wheel) momentum */
     unsigned win_mask;        /* bit k: claw[k] has slip-tracking windows */
     int has_torque;           /* torque and blip are built (else nothing reads them) */
-    double J_planet[TR_MAX_SETS][2], J_load;  /* scaled (J_shaft below) */
+    double J_shaft[TR_MAX_SHAFTS], J_planet[TR_MAX_SETS][2], J_load;  /* scaled */
     double sd, sk, si;        /* the description's damping, stiffness, inertia scale factors */
     int nbreaks;
-    bg_law load, out_drag, motor;
-    trb_phase ph[TR_MAX_SHIFTS];
+    bg_law load;
+    bg_law law[TR_MAX_ELEMS];     /* a one-way clutch's law, or the laws.h clutch of an element
+                                  ** with a capacity_schedule (the others: claw[k]) */
     double breaks[256];
-    bg_law owc[TR_MAX_ELEMS];
-    bg_law plain[TR_MAX_ELEMS];   /* elements with an explicit capacity_schedule (laws.h clutch) */
-    int n_R[96];                  /* the dissipative elements (nR) */
-    double J_shaft[TR_MAX_SHAFTS];  /* scaled */
+    trb_phase ph[TR_MAX_SHIFTS];
     sl_sig cap[TR_MAX_ELEMS];     /* every element's capacity (a few points each) */
     sl_sig torque, blip;          /* torque: the cut factor of the inertia phases; blip: N*m
                                   ** added to the engine torque (power-off downshifts) */
     sl_sig load_ramp;
     sl_sig speed;                 /* drive.input = speed | motor: the source's (set) speed */
-    sl_sig motor_ff;              /* drive.input = motor: the feed-forward torque */
+    bg_law motor;                 /* drive.input = motor: its law and feed-forward torque */
+    sl_sig motor_ff;
     trb_claw claw[TR_MAX_ELEMS];  /* the scheduled elements' laws */
 } tr_model;
 

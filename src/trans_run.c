@@ -152,10 +152,10 @@ static void sample(rctx *R, bg_prog *p, double tm, const double *x, double *row)
         row[c + 1] = bg_node_flow(p, M->n_elem[e]);
         int mode;
         if (t->elem[e].type == TR_OWC) {
-            mode = M->owc[e].mode == OWC_ENGAGED ? 2 : 0;
+            mode = M->law[e].mode == OWC_ENGAGED ? 2 : 0;
         } else if (t->elem[e].has_schedule) {
             double cap = sig_value(&M->cap[e], tm);
-            mode = cap <= 0 ? 0 : (M->plain[e].mode == CLUTCH_STUCK ? 2 : 1);
+            mode = cap <= 0 ? 0 : (M->law[e].mode == CLUTCH_STUCK ? 2 : 1);
         } else {
             int zi = -1;
             for (int li = 0; li < bg_nlaws(p); li++) {
