@@ -45,6 +45,12 @@
 ** then, in the torque phase, the oncoming element takes the torque at zero
 ** slip while the offgoing one ramps to zero at start + duration (power-on:
 ** the input torque reduction applies in this handover instead).
+** The rigid pre-simulation (explicit Euler, 1 ms) that estimates the speeds
+** at the shifts runs only as far as the last shift whose schedule reads them
+** (none when every oncoming element is a one-way clutch or has its own
+** capacity_schedule, as in the study's gearbox), and takes the input torque
+** once per span where it is provably constant: the same values, fewer steps'
+** work.
 */
 #ifndef SL_TRANS_BUILD_H
 #define SL_TRANS_BUILD_H
