@@ -128,6 +128,8 @@ struct bg_prog {
     /* output probes (bg_set_probes): the ops they depend on, and where
     ** each one reads: out[i] = pr_sg[i] * vs[pr_slot[i]] */
     struct rprog *prun;
+    double *pvb, *pxdb;  /* bg_probe_eval's slots and law-state derivatives of
+                         ** BG_BATCH points: slot s of point r at pvb[s * BG_BATCH + r] */
     /* bg_roots_lean: the ops the root laws' inputs depend on, and where each
     ** root law reads its input: lawval[rt_law[i]] = rt_sg[i] * vs[rt_slot[i]] */
     struct rprog *proot;
@@ -579,6 +581,7 @@ void bg_prog_free(bg_prog **pp)
     free(p->blk);
     rprog_free(&p->run);
     rprog_free(&p->prun);
+    free(p->pvb);
     rprog_free(&p->proot);
     free(p->rt_law);
     free(p->rt_sg);
@@ -1821,6 +1824,10 @@ void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id)
     rprog_free(&p->prun);
     p->prun = subset_prog(p, need);
     free(need);
+    if (!p->pvb) {
+        p->pvb = sl_calloc((size_t)(p->nvs + p->nx) * BG_BATCH + 1, sizeof(double));
+        p->pxdb = p->pvb + (size_t)p->nvs * BG_BATCH;
+    }
 }
 
 /* The ops the slots marked in need depend on (walking the program backwards
@@ -1843,24 +1850,180 @@ static rprog *subset_prog(bg_prog *p, unsigned char *need)
     return r;
 }
 
-void bg_probe_eval(bg_prog *p, double t, const double *x, double *out)
+/* run_prog_n's kernels over the BG_BATCH lanes of a slot: restrict
+** parameters (distinct slots never overlap) and a fixed count, so the
+** compiler vectorises them; each lane is run_prog's expression. */
+static inline void k_scale(double *restrict d, const double *restrict a, double c)
 {
-    const double *vs = p->vs;
-    if (p->nD > 0 || cache_hit(p, t, x)) {
-        bg_eval_all(p, t, x);
-        for (int i = 0; i < p->npr; i++)
-            out[i] = p->pr_kind[i] == BG_PROBE_XDOT
-                         ? (p->pr_id[i] >= 0 && p->pr_id[i] < p->nx ? p->xd[p->pr_id[i]] : 0)
-                         : p->pr_sg[i] * vs[p->pr_slot[i]];
+    for (int r = 0; r < BG_BATCH; r++) d[r] = c * a[r];
+}
+
+static inline void k_div(double *restrict d, const double *restrict a, double c)
+{
+    for (int r = 0; r < BG_BATCH; r++) d[r] = a[r] / c;
+}
+
+static inline void k_lin1(double *restrict d, const double *restrict a, double c)
+{
+    for (int r = 0; r < BG_BATCH; r++) d[r] = 0.0 + c * a[r];
+}
+
+static inline void k_lin2(double *restrict d, const double *restrict a0,
+                          const double *restrict a1, double c0, double c1)
+{
+    for (int r = 0; r < BG_BATCH; r++) d[r] = 0.0 + c0 * a0[r] + c1 * a1[r];
+}
+
+static inline void k_lin3(double *restrict d, const double *restrict a0,
+                          const double *restrict a1, const double *restrict a2, double c0,
+                          double c1, double c2)
+{
+    for (int r = 0; r < BG_BATCH; r++) d[r] = 0.0 + c0 * a0[r] + c1 * a1[r] + c2 * a2[r];
+}
+
+static inline void k_lin4(double *restrict d, const double *restrict a0,
+                          const double *restrict a1, const double *restrict a2,
+                          const double *restrict a3, const double *c)
+{
+    for (int r = 0; r < BG_BATCH; r++)
+        d[r] = 0.0 + c[0] * a0[r] + c[1] * a1[r] + c[2] * a2[r] + c[3] * a3[r];
+}
+
+/* d = sum_k c[k] * slot k, summed from 0 in order */
+static inline void k_linn(double *restrict d, const double *vb, const int *sl,
+                          const double *c, int nt)
+{
+    double val[BG_BATCH];
+    for (int r = 0; r < BG_BATCH; r++) val[r] = 0;
+    for (int k = 0; k < nt; k++) {
+        const double *restrict a = vb + sl[k] * BG_BATCH;
+        const double ck = c[k];
+        for (int r = 0; r < BG_BATCH; r++) val[r] += ck * a[r];
+    }
+    for (int r = 0; r < BG_BATCH; r++) d[r] = val[r];
+}
+
+/* run_prog over n <= BG_BATCH points (t[r], x + r * nx): each op runs over the
+** points in turn, so the program is decoded once for all of them; point r's
+** slot s is vb[s * BG_BATCH + r] and its law-state derivatives xdot + r * nx.
+** Every point's value is run_prog's expression on the same operands. The
+** linear ops run over all BG_BATCH lanes (a fixed count the compiler
+** vectorises; the lanes past n hold an earlier batch's values, finite and
+** unread); sources, modulated transformers and laws over the n points. */
+static void run_prog_n(bg_prog *p, const rprog *P, int n, const double *t, const double *x,
+                       double *xdot, double *vb)
+{
+    enum { B = BG_BATCH };
+    const bg_graph *g = p->g;
+    const int nx = p->nx;
+    double *xs = vb + p->XS * B;
+    for (int r = 0; r < n; r++)
+        for (int i = 0; i < nx; i++) xs[i * B + r] = x[r * nx + i];
+    const rop *o = P->ops, *E;
+    for (int rd = 0; rd < P->nr; rd++) {
+        const int *e = P->end + rd * RT_N;
+        unsigned has = P->mask[rd];
+#define HAS(k) (has & (1u << (k)))
+#define DST double *d = vb + o->dst * B
+#define SL(k) (vb + o->s[k] * B)
+        if (HAS(RT_CONST))
+            for (E = P->ops + e[RT_CONST]; o < E; o++) {
+                DST;
+                double c0 = o->c[0];
+                for (int r = 0; r < B; r++) d[r] = c0;
+            }
+        if (HAS(RT_SRC))
+            for (E = P->ops + e[RT_SRC]; o < E; o++) {
+                const node *nd = &g->nodes[o->aux];
+                DST;
+                double c0 = o->c[0];
+                for (int r = 0; r < n; r++)
+                    d[r] = nd->has_sig ? nd->sig.fn(nd->sig.ctx, t[r], x + r * nx) : c0;
+            }
+        if (HAS(RT_SCALE))
+            for (E = P->ops + e[RT_SCALE]; o < E; o++) {
+                k_scale(vb + o->dst * B, SL(0), o->c[0]);
+            }
+        if (HAS(RT_DIV))
+            for (E = P->ops + e[RT_DIV]; o < E; o++) {
+                k_div(vb + o->dst * B, SL(0), o->c[0]);
+            }
+        if (HAS(RT_LIN1))
+            for (E = P->ops + e[RT_LIN1]; o < E; o++) {
+                k_lin1(vb + o->dst * B, SL(0), o->c[0]);
+            }
+        if (HAS(RT_LIN2))
+            for (E = P->ops + e[RT_LIN2]; o < E; o++) {
+                k_lin2(vb + o->dst * B, SL(0), SL(1), o->c[0], o->c[1]);
+            }
+        if (HAS(RT_LIN3))
+            for (E = P->ops + e[RT_LIN3]; o < E; o++) {
+                k_lin3(vb + o->dst * B, SL(0), SL(1), SL(2), o->c[0], o->c[1], o->c[2]);
+            }
+        if (HAS(RT_LIN4))
+            for (E = P->ops + e[RT_LIN4]; o < E; o++) {
+                k_lin4(vb + o->dst * B, SL(0), SL(1), SL(2), SL(3), o->c);
+            }
+        if (HAS(RT_LINN))
+            for (E = P->ops + e[RT_LINN]; o < E; o++) {
+                k_linn(vb + o->dst * B, vb, p->fsrc + o->aux, p->fc + o->aux, o->n);
+            }
+        if (HAS(RT_TFMOD))
+            for (E = P->ops + e[RT_TFMOD]; o < E; o++) {
+                const node *nd = &g->nodes[o->aux];
+                DST;
+                double c0 = o->c[0];
+                const double *restrict a0 = SL(0);
+                const int pw = o->n;
+                for (int r = 0; r < n; r++) {
+                    double m = nd->sig.fn(nd->sig.ctx, t[r], x + r * nx);
+                    d[r] = (pw > 0 ? m : 1.0 / m) * (c0 * a0[r]);
+                }
+            }
+        if (HAS(RT_LAW))
+            for (E = P->ops + e[RT_LAW]; o < E; o++) {
+                const int zi = o->s[1];
+                const bg_law *L = o->L;
+                double (*eval)(const bg_law *, double, double, const double *, double *) =
+                    L->cls->eval;
+                DST;
+                double c0 = o->c[0], c1 = o->c[1];
+                const double *restrict a0 = SL(0);
+                for (int r = 0; r < n; r++)
+                    d[r] = c1 * eval(L, t[r], c0 * a0[r], x + r * nx + zi, xdot + r * nx + zi);
+            }
+#undef SL
+#undef DST
+#undef HAS
+    }
+}
+
+void bg_probe_eval(bg_prog *p, int n, const double *t, const double *x, double *out)
+{
+    const int nx = p->nx, npr = p->npr;
+    if (p->nD > 0) {
+        /* the eliminated inertias' efforts need the whole evaluation */
+        for (int r = 0; r < n; r++) {
+            bg_eval_all(p, t[r], x + r * nx);
+            const double *vs = p->vs;
+            double *o = out + r * npr;
+            for (int i = 0; i < npr; i++)
+                o[i] = p->pr_kind[i] == BG_PROBE_XDOT
+                           ? (p->pr_id[i] >= 0 && p->pr_id[i] < nx ? p->xd[p->pr_id[i]] : 0)
+                           : p->pr_sg[i] * vs[p->pr_slot[i]];
+        }
         return;
     }
-    run_prog(p, p->prun, t, x, p->xd);
-    p->cache_ok = 0; /* the slots are partly this point's now */
-    /* locals: out may alias p's fields as far as the compiler knows, which
-    ** would reload them at every store */
-    const double *sg = p->pr_sg;
+    const double *sg = p->pr_sg, *vb = p->pvb;
     const int *slot = p->pr_slot;
-    for (int i = 0, n = p->npr; i < n; i++) out[i] = sg[i] * vs[slot[i]];
+    for (int r0 = 0; r0 < n; r0 += BG_BATCH) {
+        int m = n - r0 < BG_BATCH ? n - r0 : BG_BATCH;
+        run_prog_n(p, p->prun, m, t + r0, x + r0 * nx, p->pxdb, p->pvb);
+        for (int r = 0; r < m; r++) {
+            double *o = out + (r0 + r) * npr;
+            for (int i = 0; i < npr; i++) o[i] = sg[i] * vb[slot[i] * BG_BATCH + r];
+        }
+    }
 }
 
 void bg_invalidate(bg_prog *p) { p->cache_ok = 0; }

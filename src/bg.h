@@ -165,13 +165,17 @@ double bg_stored_energy(bg_prog *p, const double *x);
 ** bg_node_effort give them) and state derivatives (bg_last_xdot, for the
 ** momenta and displacements) that an output row reads. bg_set_probes sets
 ** them (kind[i] one of BG_PROBE_*, id[i] a node or a state index; replaces
-** earlier probes); bg_probe_eval fills out[0..n) at (t, x) with the values
-** bg_eval_all would give, bit for bit, running only the part of the program
-** they depend on. Afterwards the other accessors are not valid (call
-** bg_eval_all for them). */
+** earlier probes); bg_probe_eval fills out + r * nprobes at each of n points
+** (t[r], x + r * nstates) with the values bg_eval_all would give, bit for bit,
+** running only the part of the program they depend on, each op over
+** BG_BATCH points at a time (the program is decoded once per batch). It
+** leaves the evaluation the other accessors read as it was, except in a
+** graph with eliminated inertias (bg_eliminated), where it runs bg_eval_all
+** at each point. */
 enum { BG_PROBE_FLOW, BG_PROBE_EFFORT, BG_PROBE_XDOT };
+#define BG_BATCH 8
 void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id);
-void bg_probe_eval(bg_prog *p, double t, const double *x, double *out);
+void bg_probe_eval(bg_prog *p, int n, const double *t, const double *x, double *out);
 
 /* Causality report: for each storage, "integral", "derivative (folded into X)".
 ** Appends human-readable text to out. */

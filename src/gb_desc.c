@@ -261,33 +261,43 @@ static void set_probes(gb_model *M)
     M->probes_set = 1;
 }
 
-void gb_model_sample(gb_model *M, double t, const double *x, double *row)
+void gb_model_sample(gb_model *M, int n, const double *t, const double *x, double *rows)
 {
     bg_prog *p = M->prog;
-    double v[PR_N];
+    double vv[BG_BATCH * PR_N];
+    const int nx = bg_nstates(p), np = M->x_out >= 0 ? PR_N : PR_XOUT;
     if (!M->probes_set) set_probes(M);
-    bg_probe_eval(p, t, x, v);
-    double wc = v[PR_CAR];
-    row[GB_T] = t;
-    row[GB_SUN] = v[PR_SUN];
-    row[GB_P1] = v[PR_P1] - wc;
-    row[GB_P2] = v[PR_P2] - wc;
-    row[GB_CAR] = wc;
-    row[GB_RING] = v[PR_RING];
-    row[GB_OUT] = v[PR_OUT];
     /* the motor's R element sees the rotor speed; the speed source's flow is
     ** taken out of it */
-    row[GB_IN] = (M->t->drive.motor_input ? 1 : -1) * v[PR_SRC_F];
-    row[GB_T_IN] = -v[PR_SRC_E];
-    row[GB_T_CL] = v[PR_CL_E];
-    row[GB_T_OWC] = -v[PR_OWC_E];
-    row[GB_SLIP] = v[PR_CL_F];
-    row[GB_CAP] = sig_at(M->s_cap, t);
-    /* output shaft torque: spring + damper on the relative-speed junction */
-    row[GB_T_SHAFT] = v[PR_KOUT] + v[PR_ROUT];
-    for (int i = 0; i < 3; i++) row[GB_F1 + i] = v[PR_M + i] + v[PR_RM + i];
-    /* output acceleration: the load momentum derivative over its inertia */
-    row[GB_OUT_ACC] = M->x_out >= 0 ? v[PR_XOUT] / M->D.J_o : NAN;
-    row[GB_CL_MODE] = M->clutch->mode;
-    row[GB_OWC_MODE] = M->owc->mode;
+    const double in_sign = M->t->drive.motor_input ? 1 : -1, J_o = M->D.J_o;
+    const double cl_mode = M->clutch->mode, owc_mode = M->owc->mode;
+    for (int r0 = 0; r0 < n; r0 += BG_BATCH) {
+        int m = n - r0 < BG_BATCH ? n - r0 : BG_BATCH;
+        bg_probe_eval(p, m, t + r0, x + (size_t)r0 * nx, vv);
+        for (int r = 0; r < m; r++) {
+            const double *v = vv + r * np;
+            double *row = rows + (size_t)(r0 + r) * GB_NCOLS, tr = t[r0 + r];
+            double wc = v[PR_CAR];
+            row[GB_T] = tr;
+            row[GB_SUN] = v[PR_SUN];
+            row[GB_P1] = v[PR_P1] - wc;
+            row[GB_P2] = v[PR_P2] - wc;
+            row[GB_CAR] = wc;
+            row[GB_RING] = v[PR_RING];
+            row[GB_OUT] = v[PR_OUT];
+            row[GB_IN] = in_sign * v[PR_SRC_F];
+            row[GB_T_IN] = -v[PR_SRC_E];
+            row[GB_T_CL] = v[PR_CL_E];
+            row[GB_T_OWC] = -v[PR_OWC_E];
+            row[GB_SLIP] = v[PR_CL_F];
+            row[GB_CAP] = sig_at(M->s_cap, tr);
+            /* output shaft torque: spring + damper on the relative-speed junction */
+            row[GB_T_SHAFT] = v[PR_KOUT] + v[PR_ROUT];
+            for (int i = 0; i < 3; i++) row[GB_F1 + i] = v[PR_M + i] + v[PR_RM + i];
+            /* output acceleration: the load momentum derivative over its inertia */
+            row[GB_OUT_ACC] = M->x_out >= 0 ? v[PR_XOUT] / J_o : NAN;
+            row[GB_CL_MODE] = cl_mode;
+            row[GB_OWC_MODE] = owc_mode;
+        }
+    }
 }

@@ -64,7 +64,8 @@ typedef struct gb_model {
 int gb_model_build(const gb_params *P, gb_model *m, sl_err *e);
 void gb_model_free(gb_model *m);
 
-/* One output row (GB_NCOLS values, GB_COLUMNS order) at t, x. */
-void gb_model_sample(gb_model *m, double t, const double *x, double *row);
+/* The output rows (GB_NCOLS values each, GB_COLUMNS order) at n points
+** (t[r], x + r * nstates) into rows + r * GB_NCOLS. */
+void gb_model_sample(gb_model *m, int n, const double *t, const double *x, double *rows);
 
 #endif

@@ -211,25 +211,32 @@ static void fmt_row(acc *a, const double *row)
     a->wlen += (size_t)w;
 }
 
-static int on_output(void *ctx, bg_prog *p, double t, const double *x, const double *q)
+/* A batch of output points (sim.h out_n): the rows sampled together, then
+** taken in order. */
+static int on_output(void *ctx, bg_prog *p, int n, const double *t, const double *x,
+                     const double *q)
 {
     acc *a = ctx;
-    double row[GB_NCOLS];
-    gb_model_sample(a->M, t, x, row);
-    if (a->csv) fmt_row(a, row);
-    if (a->row_cb) a->row_cb(a->cb_ctx, row);
-    acc_row(a, row);
-    /* the ledger needs the stored energy at the first and the last row only:
-    ** the rows where the quadratures come (sim.h) */
-    if (q || !a->have_E0) {
-        double E = bg_stored_energy(p, x);
-        if (!a->have_E0) {
-            a->E0 = E;
-            a->have_E0 = 1;
+    double rows[SIM_BATCH * GB_NCOLS];
+    const int nx = bg_nstates(p);
+    gb_model_sample(a->M, n, t, x, rows);
+    for (int r = 0; r < n; r++) {
+        const double *row = rows + r * GB_NCOLS, *qr = r == n - 1 ? q : NULL;
+        if (a->csv) fmt_row(a, row);
+        if (a->row_cb) a->row_cb(a->cb_ctx, row);
+        acc_row(a, row);
+        /* the ledger needs the stored energy at the first and the last row
+        ** only: the rows where the quadratures come (sim.h) */
+        if (qr || !a->have_E0) {
+            double E = bg_stored_energy(p, x + (size_t)r * nx);
+            if (!a->have_E0) {
+                a->E0 = E;
+                a->have_E0 = 1;
+            }
+            a->E1 = E;
         }
-        a->E1 = E;
+        if (qr) memcpy(a->q_last, qr, sizeof(double) * (size_t)(4 + a->M->nR));
     }
-    if (q) memcpy(a->q_last, q, sizeof(double) * (size_t)(4 + a->M->nR));
     return 0;
 }
 
@@ -385,7 +392,8 @@ static int run_one(const sc_case *c, FILE *csv, run_metrics *m,
             fputc(i + 1 < GB_NCOLS ? ',' : '\n', csv);
         }
     }
-    rc = sim_run(M->prog, &o, x0, on_output, &a, &m->st, e);
+    o.out_n = on_output;
+    rc = sim_run(M->prog, &o, x0, NULL, &a, &m->st, e);
     if (csv) wbuf_flush(&a);
     if (rc == 0) compute_metrics(&a, m);
     m->nstates = nx;
@@ -406,14 +414,16 @@ typedef struct rows_ctx {
     void *cb_ctx;
 } rows_ctx;
 
-static int on_row_only(void *ctx, bg_prog *p, double t, const double *x, const double *q)
+static int on_row_only(void *ctx, bg_prog *p, int n, const double *t, const double *x,
+                       const double *q)
 {
     (void)p;
     (void)q;
     rows_ctx *r = ctx;
-    double row[GB_NCOLS];
-    gb_model_sample(r->M, t, x, row);
-    if (r->row_cb) r->row_cb(r->cb_ctx, row);
+    double rows[SIM_BATCH * GB_NCOLS];
+    gb_model_sample(r->M, n, t, x, rows);
+    if (r->row_cb)
+        for (int i = 0; i < n; i++) r->row_cb(r->cb_ctx, rows + i * GB_NCOLS);
     return 0;
 }
 
@@ -424,7 +434,8 @@ int run_case_rows(const sc_case *c, void (*row_cb)(void *ctx, const double *row)
     case_setup S;
     if (case_open(c, &S, e) != 0) return -1;
     rows_ctx r = {S.M, row_cb, ctx};
-    int rc = sim_run(S.M->prog, &S.o, S.x0, on_row_only, &r, st, e);
+    S.o.out_n = on_row_only;
+    int rc = sim_run(S.M->prog, &S.o, S.x0, NULL, &r, st, e);
     case_close(&S);
     return rc;
 }

@@ -30,7 +30,33 @@ typedef struct simctx {
     int nx;
     sim_stats *st;
     char last_error[240]; /* SUNDIALS' own text of its last error */
+    double tb[SIM_BATCH], *xb; /* opts->out_n: the batch being filled */
+    int nb;
 } simctx;
+
+/* Delivers one output point: to out, or into the batch for out_n (passed on
+** when full, and at once with the quadratures so they stay the last point's). */
+static int deliver(simctx *c, double t, const double *x, const double *q, sim_out_fn out,
+                   void *octx)
+{
+    const sim_opts *o = c->o;
+    if (!o->out_n) return out(octx, c->p, t, x, q);
+    c->tb[c->nb] = t;
+    memcpy(c->xb + (size_t)c->nb * c->nx, x, sizeof(double) * (size_t)c->nx);
+    if (++c->nb < SIM_BATCH && !q) return 0;
+    int n = c->nb;
+    c->nb = 0;
+    return o->out_n(octx, c->p, n, c->tb, c->xb, q);
+}
+
+/* Passes on a partly filled batch. */
+static int deliver_flush(simctx *c, void *octx)
+{
+    if (!c->o->out_n || c->nb == 0) return 0;
+    int n = c->nb;
+    c->nb = 0;
+    return c->o->out_n(octx, c->p, n, c->tb, c->xb, NULL);
+}
 
 /* SUNDIALS' messages come here instead of its default stderr printer (which
 ** floods the terminal of a stiff case with "t + h = t" warnings): warnings are
@@ -148,10 +174,10 @@ static int emit(simctx *c, void *mem, N_Vector yi, N_Vector qi, const stepq *sq,
             CVodeGetQuadDky(mem, tk, 0, qi);
             q = N_VGetArrayPointer(qi);
         }
-        if (out(octx, c->p, tk, N_VGetArrayPointer(yi), q)) return -1;
+        if (deliver(c, tk, N_VGetArrayPointer(yi), q, out, octx)) return -1;
         (*k)++;
     }
-    return 0;
+    return deliver_flush(c, octx) ? -1 : 0;
 }
 
 /* The CVODES objects of one run. */
@@ -280,7 +306,8 @@ static int sim_algebraic(bg_prog *p, const sim_opts *o, sim_out_fn out, void *oc
             memcpy(qd_prev, qd, sizeof(double) * (size_t)nq);
         }
         int lastpt = nq && (o->quad_every_point || k == nout);
-        rc = out(octx, p, t, x, lastpt ? q : NULL) ? -1 : 0;
+        const double *qq = lastpt ? q : NULL;
+        rc = (out ? out(octx, p, t, x, qq) : o->out_n(octx, p, 1, &t, x, qq)) ? -1 : 0;
         st->rhs_evals++;
         t_prev = t;
     }
@@ -303,7 +330,7 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
     memset(st, 0, sizeof *st);
     int nx = bg_nstates(p);
     int nq = o->quad ? o->nquad : 0;
-    simctx c = {p, o, nx, st, ""};
+    simctx c = {.p = p, .o = o, .nx = nx, .st = st};
     /* quadratures along the steps, or by CVODES for quad_every_point */
     stepq sqs = {0}, *sq = NULL;
     if (nq > 0 && !o->quad_every_point) {
@@ -333,8 +360,10 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
     }
     long nout = (long)floor((o->t_end - o->t0) / o->dt_out + 1e-9);
     long k = 0;
-    if (out(octx, p, o->t0, N_VGetArrayPointer(y),
-            sq ? sq->q : cvq ? N_VGetArrayPointer(q) : NULL) != 0)
+    if (o->out_n) c.xb = sl_malloc(sizeof(double) * (size_t)(SIM_BATCH * nx));
+    if (deliver(&c, o->t0, N_VGetArrayPointer(y), sq ? sq->q : cvq ? N_VGetArrayPointer(q) : NULL,
+                out, octx) != 0 ||
+        deliver_flush(&c, octx) != 0)
         goto done;
     k = 1;
     int bi = 0;
@@ -403,6 +432,7 @@ int sim_run(bg_prog *p, const sim_opts *o, const double *x0, sim_out_fn out, voi
     rc = 0;
 done:
     free(sqs.q);
+    free(c.xb);
     solver_close(&sv, st);
     st->wall_ms = 1e3 * (sl_wall_time() - wall0);
     return rc;

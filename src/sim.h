@@ -24,7 +24,14 @@ typedef struct sim_opts {
     void (*quad)(void *ctx, bg_prog *p, double t, const double *x, double *qdot);
     void *quad_ctx;
     int quad_every_point;  /* interpolate them at every output point (CVODES integrates them) */
+    /* optional, instead of the out callback of sim_run: the output points in
+    ** batches of up to SIM_BATCH (t[r], x + r * nstates), a step's points
+    ** together; q (as out's) belongs to the batch's last point */
+    int (*out_n)(void *ctx, bg_prog *p, int n, const double *t, const double *x,
+                 const double *q);
 } sim_opts;
+
+#define SIM_BATCH 16
 
 typedef struct sim_stats {
     long steps, rhs_evals, jac_evals, root_events, restarts;
@@ -41,7 +48,8 @@ typedef struct sim_stats {
 ** stop. */
 typedef int (*sim_out_fn)(void *ctx, bg_prog *p, double t, const double *x, const double *q);
 
-/* Runs from opts->t0 to opts->t_end starting at x0 (nstates values). Returns 0,
+/* Runs from opts->t0 to opts->t_end starting at x0 (nstates values); out may
+** be NULL when opts->out_n is set. Returns 0,
 ** or -1 with e->code = SL_EXIT_SOLVER and a message giving the time and cause
 ** (or the callback's error). Statistics are filled in either case. */
 int sim_run(bg_prog *p, const sim_opts *opts, const double *x0, sim_out_fn out, void *ctx,

@@ -488,6 +488,71 @@ static void test_roots_lean(void **st)
     sc_free(&s);
 }
 
+/* ---- batched output probes ----------------------------------------------- */
+
+typedef struct batch_cmp {
+    gb_model *M;
+    long points, batches, differ;
+} batch_cmp;
+
+/* Every batch the simulator delivers: the probes of the batch, of each point
+** alone, and bg_eval_all's accessors at the point agree bit for bit. */
+static int batch_out(void *ctx, bg_prog *p, int n, const double *t, const double *x,
+                     const double *q)
+{
+    (void)q;
+    batch_cmp *c = ctx;
+    gb_model *M = c->M;
+    int nx = bg_nstates(p), kind[4] = {BG_PROBE_FLOW, BG_PROBE_EFFORT, BG_PROBE_EFFORT,
+                                       BG_PROBE_XDOT};
+    int id[4] = {M->n_out, M->n_clutch, M->n_owc, M->x_out};
+    bg_set_probes(p, 4, kind, id);
+    double vb[SIM_BATCH * 4], v1[4];
+    bg_probe_eval(p, n, t, x, vb);
+    for (int r = 0; r < n; r++) {
+        bg_probe_eval(p, 1, t + r, x + r * nx, v1);
+        bg_eval_all(p, t[r], x + r * nx);
+        double ref[4] = {bg_node_flow(p, M->n_out), bg_node_effort(p, M->n_clutch),
+                         bg_node_effort(p, M->n_owc), bg_last_xdot(p)[M->x_out]};
+        bg_invalidate(p);
+        for (int i = 0; i < 4; i++)
+            if (!same_bits(vb[r * 4 + i], v1[i]) || !same_bits(v1[i], ref[i])) c->differ++;
+    }
+    M->probes_set = 0; /* the row probes are set again by gb_model_sample */
+    c->points += n;
+    c->batches++;
+    return 0;
+}
+
+static void test_probe_batch(void **st)
+{
+    (void)st;
+    sl_err e = {0};
+    scenario *s = sc_load("scenarios/baseline.ini", NULL, 0, &e);
+    if (!s) fail_msg("%s", e.msg);
+    gb_model *M = calloc(1, sizeof *M);
+    assert_int_equal(gb_model_build(&s->cases[0].P.gb, M, &e), 0);
+    int nx = bg_nstates(M->prog);
+    double *x0 = calloc((size_t)nx, sizeof(double)), *atol = calloc((size_t)nx, sizeof(double));
+    bg_initial_state(M->prog, x0);
+    bg_state_atol(M->prog, 1e-6, 1e-3, atol);
+    sim_opts o = run_sim_opts(&s->cases[0].P.sim, s->cases[0].P.sim.end, atol);
+    o.breaks = M->breaks;
+    o.nbreaks = M->nbreaks;
+    batch_cmp c = {M, 0, 0, 0};
+    o.out_n = batch_out;
+    sim_stats ss;
+    assert_int_equal(sim_run(M->prog, &o, x0, NULL, &c, &ss, &e), 0);
+    if (c.differ) fail_msg("%ld probe values differ (of %ld points)", c.differ, c.points);
+    assert_int_equal(c.points, 20001);
+    assert_true(c.batches > 2000 && c.batches < c.points / 2); /* batches of several points */
+    free(x0);
+    free(atol);
+    gb_model_free(M);
+    free(M);
+    sc_free(&s);
+}
+
 static void test_geometry_errors(void **st)
 {
     (void)st;
@@ -526,6 +591,7 @@ int main(void)
         cmocka_unit_test(test_parameter_trends),
         cmocka_unit_test(test_geometry_errors),
         cmocka_unit_test(test_roots_lean),
+        cmocka_unit_test(test_probe_batch),
     };
     return cmocka_run_group_tests_name("core", tests, NULL, NULL);
 }
