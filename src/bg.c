@@ -2006,24 +2006,17 @@ void bg_probe_eval(bg_prog *p, int n, const double *t, const double *x, double *
         for (int r = 0; r < n; r++) {
             bg_eval_all(p, t[r], x + r * nx);
             const double *vs = p->vs;
-            double *o = out + r * npr;
             for (int i = 0; i < npr; i++)
-                o[i] = p->pr_kind[i] == BG_PROBE_XDOT
-                           ? (p->pr_id[i] >= 0 && p->pr_id[i] < nx ? p->xd[p->pr_id[i]] : 0)
-                           : p->pr_sg[i] * vs[p->pr_slot[i]];
+                out[i * BG_BATCH + r] =
+                    p->pr_kind[i] == BG_PROBE_XDOT
+                        ? (p->pr_id[i] >= 0 && p->pr_id[i] < nx ? p->xd[p->pr_id[i]] : 0)
+                        : p->pr_sg[i] * vs[p->pr_slot[i]];
         }
         return;
     }
-    const double *sg = p->pr_sg, *vb = p->pvb;
-    const int *slot = p->pr_slot;
-    for (int r0 = 0; r0 < n; r0 += BG_BATCH) {
-        int m = n - r0 < BG_BATCH ? n - r0 : BG_BATCH;
-        run_prog_n(p, p->prun, m, t + r0, x + r0 * nx, p->pxdb, p->pvb);
-        for (int r = 0; r < m; r++) {
-            double *o = out + (r0 + r) * npr;
-            for (int i = 0; i < npr; i++) o[i] = sg[i] * vb[slot[i] * BG_BATCH + r];
-        }
-    }
+    run_prog_n(p, p->prun, n, t, x, p->pxdb, p->pvb);
+    /* probe i's lanes: its sign times its slot's (lanes past n unread) */
+    for (int i = 0; i < npr; i++) k_scale(out + i * BG_BATCH, p->pvb + p->pr_slot[i] * BG_BATCH, p->pr_sg[i]);
 }
 
 void bg_invalidate(bg_prog *p) { p->cache_ok = 0; }

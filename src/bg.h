@@ -165,10 +165,11 @@ double bg_stored_energy(bg_prog *p, const double *x);
 ** bg_node_effort give them) and state derivatives (bg_last_xdot, for the
 ** momenta and displacements) that an output row reads. bg_set_probes sets
 ** them (kind[i] one of BG_PROBE_*, id[i] a node or a state index; replaces
-** earlier probes); bg_probe_eval fills out + r * nprobes at each of n points
-** (t[r], x + r * nstates) with the values bg_eval_all would give, bit for bit,
-** running only the part of the program they depend on, each op over
-** BG_BATCH points at a time (the program is decoded once per batch). It
+** earlier probes); bg_probe_eval fills out[i * BG_BATCH + r], probe i at
+** each of n <= BG_BATCH points (t[r], x + r * nstates), with the values
+** bg_eval_all would give, bit for bit, running only the part of the program
+** they depend on, each op over the points at once (the program is decoded
+** once per batch; out holds nprobes * BG_BATCH values). It
 ** leaves the evaluation the other accessors read as it was, except in a
 ** graph with eliminated inertias (bg_eliminated), where it runs bg_eval_all
 ** at each point. */

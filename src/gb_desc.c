@@ -265,7 +265,7 @@ void gb_model_sample(gb_model *M, int n, const double *t, const double *x, doubl
 {
     bg_prog *p = M->prog;
     double vv[BG_BATCH * PR_N];
-    const int nx = bg_nstates(p), np = M->x_out >= 0 ? PR_N : PR_XOUT;
+    const int nx = bg_nstates(p);
     if (!M->probes_set) set_probes(M);
     /* the motor's R element sees the rotor speed; the speed source's flow is
     ** taken out of it */
@@ -275,29 +275,31 @@ void gb_model_sample(gb_model *M, int n, const double *t, const double *x, doubl
         int m = n - r0 < BG_BATCH ? n - r0 : BG_BATCH;
         bg_probe_eval(p, m, t + r0, x + (size_t)r0 * nx, vv);
         for (int r = 0; r < m; r++) {
-            const double *v = vv + r * np;
+            const double *v = vv + r;
+#define V(k) v[(k) * BG_BATCH] /* probe k at this point */
             double *row = rows + (size_t)(r0 + r) * GB_NCOLS, tr = t[r0 + r];
-            double wc = v[PR_CAR];
+            double wc = V(PR_CAR);
             row[GB_T] = tr;
-            row[GB_SUN] = v[PR_SUN];
-            row[GB_P1] = v[PR_P1] - wc;
-            row[GB_P2] = v[PR_P2] - wc;
+            row[GB_SUN] = V(PR_SUN);
+            row[GB_P1] = V(PR_P1) - wc;
+            row[GB_P2] = V(PR_P2) - wc;
             row[GB_CAR] = wc;
-            row[GB_RING] = v[PR_RING];
-            row[GB_OUT] = v[PR_OUT];
-            row[GB_IN] = in_sign * v[PR_SRC_F];
-            row[GB_T_IN] = -v[PR_SRC_E];
-            row[GB_T_CL] = v[PR_CL_E];
-            row[GB_T_OWC] = -v[PR_OWC_E];
-            row[GB_SLIP] = v[PR_CL_F];
+            row[GB_RING] = V(PR_RING);
+            row[GB_OUT] = V(PR_OUT);
+            row[GB_IN] = in_sign * V(PR_SRC_F);
+            row[GB_T_IN] = -V(PR_SRC_E);
+            row[GB_T_CL] = V(PR_CL_E);
+            row[GB_T_OWC] = -V(PR_OWC_E);
+            row[GB_SLIP] = V(PR_CL_F);
             row[GB_CAP] = sig_at(M->s_cap, tr);
             /* output shaft torque: spring + damper on the relative-speed junction */
-            row[GB_T_SHAFT] = v[PR_KOUT] + v[PR_ROUT];
-            for (int i = 0; i < 3; i++) row[GB_F1 + i] = v[PR_M + i] + v[PR_RM + i];
+            row[GB_T_SHAFT] = V(PR_KOUT) + V(PR_ROUT);
+            for (int i = 0; i < 3; i++) row[GB_F1 + i] = V(PR_M + i) + V(PR_RM + i);
             /* output acceleration: the load momentum derivative over its inertia */
-            row[GB_OUT_ACC] = M->x_out >= 0 ? v[PR_XOUT] / J_o : NAN;
+            row[GB_OUT_ACC] = M->x_out >= 0 ? V(PR_XOUT) / J_o : NAN;
             row[GB_CL_MODE] = cl_mode;
             row[GB_OWC_MODE] = owc_mode;
+#undef V
         }
     }
 }

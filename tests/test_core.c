@@ -507,16 +507,21 @@ static int batch_out(void *ctx, bg_prog *p, int n, const double *t, const double
                                        BG_PROBE_XDOT};
     int id[4] = {M->n_out, M->n_clutch, M->n_owc, M->x_out};
     bg_set_probes(p, 4, kind, id);
-    double vb[SIM_BATCH * 4], v1[4];
-    bg_probe_eval(p, n, t, x, vb);
+    double vb[BG_BATCH * 4], v1[BG_BATCH * 4];
     for (int r = 0; r < n; r++) {
+        if (r % BG_BATCH == 0) {
+            int m = n - r < BG_BATCH ? n - r : BG_BATCH;
+            bg_probe_eval(p, m, t + r, x + r * nx, vb);
+        }
         bg_probe_eval(p, 1, t + r, x + r * nx, v1);
         bg_eval_all(p, t[r], x + r * nx);
         double ref[4] = {bg_node_flow(p, M->n_out), bg_node_effort(p, M->n_clutch),
                          bg_node_effort(p, M->n_owc), bg_last_xdot(p)[M->x_out]};
         bg_invalidate(p);
         for (int i = 0; i < 4; i++)
-            if (!same_bits(vb[r * 4 + i], v1[i]) || !same_bits(v1[i], ref[i])) c->differ++;
+            if (!same_bits(vb[i * BG_BATCH + r % BG_BATCH], v1[i * BG_BATCH]) ||
+                !same_bits(v1[i * BG_BATCH], ref[i]))
+                c->differ++;
     }
     M->probes_set = 0; /* the row probes are set again by gb_model_sample */
     c->points += n;
