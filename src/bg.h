@@ -174,7 +174,7 @@ double bg_stored_energy(bg_prog *p, const double *x);
 ** graph with eliminated inertias (bg_eliminated), where it runs bg_eval_all
 ** at each point. */
 enum { BG_PROBE_FLOW, BG_PROBE_EFFORT, BG_PROBE_XDOT };
-#define BG_BATCH 8
+#define BG_BATCH 4
 void bg_set_probes(bg_prog *p, int n, const int *kind, const int *id);
 void bg_probe_eval(bg_prog *p, int n, const double *t, const double *x, double *out);
 
