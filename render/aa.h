@@ -26,6 +26,7 @@ typedef struct aa_params {
     double edge_rel; /* the same relative to the brightest of the five pixels */
     double sub_q;  /* weight of the sub-pixel blend, 0..1 */
     int steps;     /* steps of the walk along an edge, each way (1, 1, then 2 px) */
+    int per_pixel; /* 1: test every pixel alone (no flat-run skip; the tests' reference) */
 } aa_params;
 
 extern const aa_params AA_DEFAULTS;

@@ -312,6 +312,52 @@ static void test_aa_filter(void **state)
     free(out);
 }
 
+/* The SIMD paths (the flat-run skip, the luma of 4 pixels at a time) give the
+** per-pixel filter's bytes exactly: images of flat areas, a gentle gradient,
+** a dark edge of contrast 9 (just over edge_min), edges and noise at every phase of
+** the 14-pixel runs, widths below and around a run, BGRA and RGBA. */
+static void test_aa_fast_paths_exact(void **state)
+{
+    (void)state;
+    const int ws[] = {1, 3, 14, 15, 16, 17, 29, 97, 160};
+    unsigned seed = 12345;
+    aa_params ref = AA_DEFAULTS;
+    ref.per_pixel = 1;
+    for (size_t wi = 0; wi < sizeof ws / sizeof ws[0]; wi++)
+        for (int kind = 0; kind < 4; kind++)
+            for (int bgr = 0; bgr <= 1; bgr++) {
+                const int w = ws[wi], h = 23;
+                const size_t n = (size_t)w * h;
+                unsigned char *src = malloc(n * 4), *a = malloc(n * 4), *b = malloc(n * 4);
+                for (int y = 0; y < h; y++)
+                    for (int x = 0; x < w; x++) {
+                        unsigned char *px = src + 4 * ((size_t)y * w + x);
+                        seed = seed * 1103515245u + 12345u;
+                        int rnd = (int)(seed >> 16) & 0xff, v;
+                        switch (kind) {
+                        case 0: v = 60 + (x / 7 + y / 5) % 2 * 100; break;  /* blocks: edges */
+                        case 1: v = 40 + (x + 2 * y) / 3; break;            /* gentle gradient */
+                        case 2: v = y + 0.5 > 0.23 * (x + 0.5) + 3 ? 29 : 20; /* dark edge of 9 */
+                            break;
+                        default: v = (x % 19 == 5 || y % 11 == 3) ? rnd : 128; /* lines, noise */
+                        }
+                        int gray = kind == 1 || kind == 2; /* luma = v */
+                        px[0] = (unsigned char)v;
+                        px[1] = (unsigned char)(gray ? v : 255 - v);
+                        px[2] = (unsigned char)(gray ? v : (v * 3) & 0xff);
+                        px[3] = (unsigned char)rnd;
+                    }
+                aa_fxaa(src, (size_t)w * 4, w, h, bgr, a, (size_t)w * 4, NULL);
+                aa_fxaa(src, (size_t)w * 4, w, h, bgr, b, (size_t)w * 4, &ref);
+                if (memcmp(a, b, n * 4) != 0)
+                    fail_msg("width %d, image %d, %s: the fast paths differ from the per-pixel filter",
+                             w, kind, bgr ? "BGRA" : "RGBA");
+                free(src);
+                free(a);
+                free(b);
+            }
+}
+
 /* The gear region at 640x360 against a 64-sample reference (4x multisampled
 ** at 4x the size, box-downsampled): the filtered single-sampled render is at
 ** least 2 dB closer than the unfiltered one, as multisampling is
@@ -573,6 +619,7 @@ int main(void)
         cmocka_unit_test(test_golden_render),
         cmocka_unit_test(test_crop_render),
         cmocka_unit_test(test_aa_filter),
+        cmocka_unit_test(test_aa_fast_paths_exact),
         cmocka_unit_test(test_aa_scene_quality),
         cmocka_unit_test(test_aa_overlay_untouched),
         cmocka_unit_test(test_pipeline),
