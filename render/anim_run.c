@@ -13,12 +13,14 @@
 #include <errno.h>
 #include <ini.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "csv.h"
+#include "glr.h"
 #include "rundir.h"
 #include "trans.h"
 #include "trans_anim.h"
@@ -755,6 +757,18 @@ static void remove_stale_frames(const char *frames_dir)
     closedir(d);
 }
 
+/* libOSMesa, and with it libLLVM (a dlopen of 60-85 ms here), loads on a
+** thread of its own while the run's files are read and the old frames
+** removed; the first GL context then finds it loaded (glr_gl_load is
+** thread-safe; a failure is kept and reported by glr_create). */
+static void *preload_gl(void *arg)
+{
+    (void)arg;
+    sl_err e = {0};
+    glr_gl_load(&e);
+    return NULL;
+}
+
 int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts *o,
                   anim_stats *st, sl_err *e)
 {
@@ -772,6 +786,8 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
         return ANIM_ERR_ARG;
     }
 
+    pthread_t pre;
+    int preloading = pthread_create(&pre, NULL, preload_gl, NULL) == 0;
     char *traj = rd_trajectory_path(run_dir, cid);
     char *case_ini = rd_case_file(run_dir, cid, "scenario.ini");
     char *run_ini = rd_dir_file(run_dir, "scenario.ini");
@@ -986,6 +1002,7 @@ int anim_from_run(const char *run_dir, const char *case_id, const anim_run_opts 
     }
     if (st) snprintf(st->size_note, sizeof st->size_note, "%s", ak.size_note);
 done:
+    if (preloading) pthread_join(pre, NULL);
     free(shifts);
     free(shift_ends);
     kvs_free(&k);
