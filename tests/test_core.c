@@ -465,14 +465,23 @@ static void lean_roots_of(bg_prog *p, double end, const double *breaks, int nbre
     free(atol);
 }
 
+/* The baseline case's scenario (*s) and its model (calloc'ed; gb_model_free, free). */
+static gb_model *baseline_model(scenario **s)
+{
+    sl_err e = {0};
+    *s = sc_load("scenarios/baseline.ini", NULL, 0, &e);
+    if (!*s) fail_msg("%s", e.msg);
+    gb_model *M = calloc(1, sizeof *M);
+    if (gb_model_build(&(*s)->cases[0].P.gb, M, &e) != 0) fail_msg("%s", e.msg);
+    return M;
+}
+
 static void test_roots_lean(void **st)
 {
     (void)st;
     sl_err e = {0};
-    scenario *s = sc_load("scenarios/baseline.ini", NULL, 0, &e);
-    if (!s) fail_msg("%s", e.msg);
-    gb_model *M = calloc(1, sizeof *M);
-    assert_int_equal(gb_model_build(&s->cases[0].P.gb, M, &e), 0);
+    scenario *s;
+    gb_model *M = baseline_model(&s);
     lean_roots_of(M->prog, s->cases[0].P.sim.end, M->breaks, M->nbreaks, "baseline");
     gb_model_free(M);
     free(M);
@@ -533,10 +542,8 @@ static void test_probe_batch(void **st)
 {
     (void)st;
     sl_err e = {0};
-    scenario *s = sc_load("scenarios/baseline.ini", NULL, 0, &e);
-    if (!s) fail_msg("%s", e.msg);
-    gb_model *M = calloc(1, sizeof *M);
-    assert_int_equal(gb_model_build(&s->cases[0].P.gb, M, &e), 0);
+    scenario *s;
+    gb_model *M = baseline_model(&s);
     int nx = bg_nstates(M->prog);
     double *x0 = calloc((size_t)nx, sizeof(double)), *atol = calloc((size_t)nx, sizeof(double));
     bg_initial_state(M->prog, x0);
