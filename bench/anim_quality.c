@@ -147,15 +147,7 @@ int main(int argc, char **argv)
     render(&L, g.face_m, &cc, w * SS, h * SS, 4, 0, big, 0);
     for (int k = 0; k < NPOSE; k++) {
         ref[k] = malloc(np * 4);
-        for (int y = 0; y < h; y++)
-            for (int x = 0; x < w; x++)
-                for (int c = 0; c < 4; c++) {
-                    int s = 0;
-                    for (int j = 0; j < SS; j++)
-                        for (int i = 0; i < SS; i++)
-                            s += big[k][(((size_t)y * SS + j) * w * SS + x * SS + i) * 4 + c];
-                    ref[k][((size_t)y * w + x) * 4 + c] = (unsigned char)((s + SS * SS / 2) / (SS * SS));
-                }
+        anim_box_down(big[k], w * SS, w * SS, h * SS, SS, ref[k], (size_t)w * 4);
         free(big[k]);
     }
     /* edge mask of the reference */

@@ -677,8 +677,8 @@ static void pipe_fail(pipe_t *p, int rc, const sl_err *e)
 ** by the integer factor f into dst (w/f x h/f, dst_stride bytes per row),
 ** rounding to nearest. f = 2 (the WebP copy of every frame) has its own loop
 ** that the compiler vectorises. */
-static void box_down(const unsigned char *src, int src_w, int w, int h, int f,
-                     unsigned char *dst, size_t dst_stride)
+void anim_box_down(const unsigned char *src, int src_w, int w, int h, int f,
+                   unsigned char *dst, size_t dst_stride)
 {
     int ow = w / f, oh = h / f;
     if (f == 2) {
@@ -714,7 +714,7 @@ static void thumb(pipe_t *p, const unsigned char *px, int tile)
     int f = p->w / p->tw;
     int ox = (tile % SHEET_COLS) * p->tw, oy = (tile / SHEET_COLS) * p->th;
     size_t sst = (size_t)p->tw * SHEET_COLS * 4;
-    box_down(px, p->w, p->tw * f, p->th * f, f, p->sheet + (size_t)oy * sst + (size_t)ox * 4,
+    anim_box_down(px, p->w, p->tw * f, p->th * f, f, p->sheet + (size_t)oy * sst + (size_t)ox * 4,
              sst);
 }
 
@@ -812,7 +812,7 @@ static void *png_worker(void *arg)
         }
         for (int k = 0; k < SHEET_COLS * SHEET_ROWS; k++)
             if (p->sheet_idx[k] == s->frame) thumb(p, s->px, k);
-        if (p->wf > 1) box_down(s->px, p->w, p->w, p->h, p->wf, s->small, (size_t)p->ww * 4);
+        if (p->wf > 1) anim_box_down(s->px, p->w, p->w, p->h, p->wf, s->small, (size_t)p->ww * 4);
         if (s->frame == p->poster_idx) {
             char *pp = sl_path_join(p->o->outdir, "poster.png");
             sl_err pe = {0};

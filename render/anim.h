@@ -148,6 +148,12 @@ typedef struct anim_stats {
 /* Fills o with the defaults above (window: whole track). */
 void anim_opts_default(anim_opts *o);
 
+/* The w x h region of src (4 bytes per pixel, src_w pixels per row) box-
+** filtered by f into dst (w/f x h/f, dst_stride bytes per row): each byte the
+** rounded mean (sum + f*f/2) / (f*f) of its f x f block. */
+void anim_box_down(const unsigned char *src, int src_w, int w, int h, int f,
+                   unsigned char *dst, size_t dst_stride);
+
 /* N for a window, as defined above; 0 if the arguments are invalid. */
 int anim_frame_count(double start, double end, double fps, double time_scale);
 

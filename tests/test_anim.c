@@ -209,6 +209,19 @@ static void test_golden_render(void **state)
     free(px);
 }
 
+/* The test gear set's layout, the default camera for a w x h frame, the
+** scene's bounding box in it and the camera of that crop. */
+static void test_layout(int w, int h, gear_layout *L, scene_camera *cam, int box[4],
+                        scene_camera *cc)
+{
+    gear_set_spec gs = {.zs = 54, .zp1 = 21, .zp2 = 19, .zr = 108, .nplanets = 3, .m = 2e-3,
+                        .alpha = 20 * M_PI / 180, .thin = 0.04};
+    assert_int_equal(gear_layout_compute(&gs, L, NULL), GEAR_OK);
+    scene_default_camera(L, 0.03, w, h, cam);
+    assert_int_equal(scene_bounds(L, 0.03, cam, w, h, box), 0);
+    scene_camera_crop(cam, w, h, box, cc);
+}
+
 /* The animation renders only scene_bounds' rectangle with scene_camera_crop:
 ** composed onto the background it must match the full-frame render, and the
 ** full render must be pure background outside the rectangle. */
@@ -217,16 +230,11 @@ static void test_crop_render(void **state)
     (void)state;
     const int w = 320, h = 180;
     sl_err e = {0};
-    gear_set_spec gs = {.zs = 54, .zp1 = 21, .zp2 = 19, .zr = 108, .nplanets = 3, .m = 2e-3,
-                        .alpha = 20 * M_PI / 180, .thin = 0.04};
     gear_layout L;
-    assert_int_equal(gear_layout_compute(&gs, &L, NULL), GEAR_OK);
     scene_camera cam, cc;
-    scene_default_camera(&L, 0.03, w, h, &cam);
     int box[4];
-    assert_int_equal(scene_bounds(&L, 0.03, &cam, w, h, box), 0);
+    test_layout(w, h, &L, &cam, box, &cc);
     assert_true(box[0] > w / 4 && box[2] < w / 2 + w / 8 && box[3] <= h);
-    scene_camera_crop(&cam, w, h, box, &cc);
     gear_angles a;
     gear_angles_rigid(&L, 0.3, 0.1, &a);
     unsigned char *full = malloc((size_t)w * h * 4), *crop = malloc((size_t)box[2] * box[3] * 4);
@@ -367,15 +375,10 @@ static void test_aa_scene_quality(void **state)
     (void)state;
     const int W = 640, H = 360, SS = 4;
     sl_err e = {0};
-    gear_set_spec gs = {.zs = 54, .zp1 = 21, .zp2 = 19, .zr = 108, .nplanets = 3, .m = 2e-3,
-                        .alpha = 20 * M_PI / 180, .thin = 0.04};
     gear_layout L;
-    assert_int_equal(gear_layout_compute(&gs, &L, NULL), GEAR_OK);
     scene_camera cam, cc;
-    scene_default_camera(&L, 0.03, W, H, &cam);
     int box[4];
-    assert_int_equal(scene_bounds(&L, 0.03, &cam, W, H, box), 0);
-    scene_camera_crop(&cam, W, H, box, &cc);
+    test_layout(W, H, &L, &cam, box, &cc);
     const int w = box[2], h = box[3];
     const size_t n = (size_t)w * h;
     gear_angles a;
@@ -395,15 +398,7 @@ static void test_aa_scene_quality(void **state)
         glr_free(&c);
     }
     unsigned char *ref = malloc(n * 4), *fx = malloc(n * 4);
-    for (int y = 0; y < h; y++)
-        for (int x = 0; x < w; x++)
-            for (int c = 0; c < 4; c++) {
-                int sum = 0;
-                for (int j = 0; j < SS; j++)
-                    for (int i = 0; i < SS; i++)
-                        sum += img[0][(((size_t)y * SS + j) * w * SS + x * SS + i) * 4 + c];
-                ref[((size_t)y * w + x) * 4 + c] = (unsigned char)((sum + 8) / 16);
-            }
+    anim_box_down(img[0], w * SS, w * SS, h * SS, SS, ref, (size_t)w * 4);
     aa_fxaa(img[1], (size_t)w * 4, w, h, 1, fx, (size_t)w * 4, NULL);
     double p_none = 20 * log10(255 / rms_rgb(img[1], ref, n));
     double p_fx = 20 * log10(255 / rms_rgb(fx, ref, n));
